@@ -1,0 +1,3 @@
+from glaudit.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,230 @@
+"""Strict CSV reading: every problem is a :class:`DataError` naming file, column, row, value.
+
+Row numbers in messages are 1-based *line* numbers of the file (the header is line 1), so they
+can be looked up in an editor. Repairs that are made on purpose (screening impossible values,
+dropping exact duplicate rows, snapping minute-truncated clocks to the 5-min grid) are counted
+in ``frame.attrs["repairs"]``; nothing else is changed silently.
+"""
+from __future__ import annotations
+
+import io
+from collections.abc import Callable, Iterable, Mapping
+from datetime import timedelta, timezone
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from glaudit.errors import DataError, MissingFileError
+
+#: Origin of Excel serial days (Lotus 1-2-3 leap-year bug compensated).
+EXCEL_EPOCH = pd.Timestamp("1899-12-30")
+#: Clock assumed for AGC1/AGC2 Excel serials: a fixed UTC+01:00 (Dutch winter time all year).
+#: The logged 5-min grids run continuously through the DST changes (no missing or repeated
+#: hour), so the loggers did not follow summer time; the exact offset is an assumption.
+AGC_FIXED_CLOCK = timezone(timedelta(hours=1), "UTC+01:00")
+#: Time zone of the Koidra-processed AGC3 text timestamps and of AGC4 (local Dutch time).
+DUTCH_TZ = "Europe/Amsterdam"
+NA_STRINGS = ["NaN", "nan", "NAN", "", "NA", "null"]
+
+
+def read_text(path: Path) -> str:
+    """File text without BOM; missing or empty files are errors."""
+    path = Path(path)
+    if not path.is_file():
+        raise MissingFileError(path, "file not found")
+    data = path.read_bytes()
+    if not data.strip():
+        raise DataError(path, "file is empty")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DataError(path, f"not UTF-8/ASCII text at byte {exc.start}") from exc
+
+
+def _check_field_counts(text: str, path: Path, sep: str) -> None:
+    lines = text.splitlines()
+    n = lines[0].count(sep) + 1
+    if '"' in text:  # quoted fields may hold separators: count properly
+        import csv
+
+        counts = [len(r) for r in csv.reader(io.StringIO(text), delimiter=sep)]
+    else:
+        counts = [ln.count(sep) + 1 if ln.strip() else 0 for ln in lines]
+    for i, k in enumerate(counts[1:], start=2):
+        if k and k != n:
+            kind = "truncated or malformed line" if k < n else "malformed line"
+            raise DataError(path, f"line {i} has {k} fields but the header has {n} ({kind})")
+
+
+def read_csv_checked(path: str | Path, *, required: Iterable[str] = (),
+                     numeric: Iterable[str] | None = None, text_columns: Iterable[str] = (),
+                     rename: Mapping[str, str] | None = None, sep: str = ",",
+                     check_fields: bool = True, all_text: bool = False) -> pd.DataFrame:
+    """Read a CSV as strings, then convert numeric columns strictly.
+
+    ``required`` names (after stripping header spaces, before ``rename``) must be present.
+    ``numeric``: columns to convert (default: every column not in ``text_columns``); a cell that
+    is neither a number nor a missing-value marker raises, naming the column, line and value.
+    """
+    path = Path(path)
+    text = read_text(path)
+    if check_fields:
+        _check_field_counts(text, path, sep)
+    try:
+        df = pd.read_csv(io.StringIO(text), sep=sep, skipinitialspace=True,
+                         na_values=NA_STRINGS, keep_default_na=True,
+                         dtype=str if all_text else None)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise DataError(path, f"cannot be parsed as CSV: {exc}") from exc
+    df.columns = [str(c).strip() for c in df.columns]
+    df = df.loc[:, [c for c in df.columns if c and not c.startswith("Unnamed:")]]
+    if df.columns.duplicated().any():
+        dup = df.columns[df.columns.duplicated()][0]
+        raise DataError(path, "duplicated column name", column=dup)
+    missing = [c for c in required if c not in df.columns]
+    if missing:
+        raise DataError(path, f"missing required column(s) {missing}; found {list(df.columns)}",
+                        column=missing[0])
+    if len(df) == 0:
+        raise DataError(path, "has a header but no data rows")
+    text_columns = set(text_columns)
+    for c in text_columns & set(df.columns):
+        df[c] = df[c].astype("string")
+    cols = list(numeric) if numeric is not None else [c for c in df.columns
+                                                       if c not in text_columns]
+    for c in cols:
+        if c not in df.columns:
+            continue
+        if pd.api.types.is_numeric_dtype(df[c]):  # the C parser already read numbers only
+            df[c] = df[c].astype("float64")
+            continue
+        raw = df[c].astype("string").str.strip()
+        num = pd.to_numeric(raw, errors="coerce")
+        bad = raw.notna() & num.isna()
+        if bad.any():
+            i = int(np.flatnonzero(bad.to_numpy())[0])
+            raise DataError(path, f"non-numeric value in a numeric column "
+                                  f"({int(bad.sum())} such cells)", column=c, row=i + 2,
+                            value=df[c].iloc[i])
+        df[c] = num.astype("float64")
+    if rename:
+        df = df.rename(columns=dict(rename))
+    df.attrs["source"] = str(path)
+    df.attrs["repairs"] = {}
+    return df
+
+
+def excel_serial_to_time(values: pd.Series, path: Path, column: str) -> pd.Series:
+    """Excel serial days → tz-aware timestamps on :data:`AGC_FIXED_CLOCK`, rounded to minutes."""
+    v = pd.to_numeric(values, errors="coerce")
+    bad = v.isna() | (v < 20000) | (v > 80000)
+    if bad.any():
+        i = int(np.flatnonzero(bad.to_numpy())[0])
+        raise DataError(path, "missing or impossible Excel serial day", column=column,
+                        row=i + 2, value=values.iloc[i])
+    t = EXCEL_EPOCH + pd.to_timedelta(v.to_numpy(), unit="D")
+    return pd.Series(pd.DatetimeIndex(t).round("min").tz_localize(AGC_FIXED_CLOCK),
+                     index=values.index)
+
+
+def text_to_time(values: pd.Series, path: Path, column: str, *, fmt: str | None = None,
+                 tz: str = DUTCH_TZ) -> pd.Series:
+    """Text timestamps → tz-aware. Strings with a UTC offset are converted; naive ones are
+    localized to ``tz`` (``"UTC"`` for naive UTC files)."""
+    s = values.astype("string").str.strip()
+    has_offset = s.str.contains(r"[+-]\d\d:\d\d$", regex=True).fillna(False)
+    if has_offset.any():
+        t = pd.to_datetime(s, format=fmt, errors="coerce", utc=True)
+        t = t.dt.tz_convert(tz if tz != "UTC" else DUTCH_TZ)
+    else:
+        t = pd.to_datetime(s, format=fmt, errors="coerce")
+        if t.notna().all():
+            try:
+                t = t.dt.tz_localize(tz, ambiguous="raise", nonexistent="raise")
+            except Exception as exc:  # ambiguous or non-existent local times
+                raise DataError(path, f"local times cannot be localized to {tz}: {exc}",
+                                column=column) from exc
+    if t.isna().any():
+        i = int(np.flatnonzero(t.isna().to_numpy())[0])
+        raise DataError(path, "unparseable timestamp", column=column, row=i + 2,
+                        value=values.iloc[i])
+    return t
+
+
+def finish_time_index(df: pd.DataFrame, time: pd.Series, path: Path, *, column: str = "time",
+                      snap: str | None = None, drop_exact_duplicates: bool = True,
+                      drop_all_nan: bool = True) -> pd.DataFrame:
+    """Attach ``time``, validate order and uniqueness, count repairs.
+
+    * ``snap``: round to this grid (e.g. ``"5min"`` for minute-truncated AGC3 clocks); counted.
+    * out-of-order timestamps are an error naming the line;
+    * duplicated timestamps whose rows are identical are dropped (counted); differing ones are
+      an error;
+    * rows whose every value column is NaN are dropped (counted), since they carry no data.
+    """
+    repairs = dict(df.attrs.get("repairs", {}))
+    source = df.attrs.get("source", str(path))
+    df = df.drop(columns=[c for c in (column,) if c in df.columns])
+    if snap:
+        snapped = time.dt.round(snap)
+        moved = int((snapped != time).sum())
+        if moved:
+            repairs[f"timestamps_snapped_to_{snap}"] = moved
+        time = snapped
+    df.insert(0, "time", time.to_numpy())
+    df["time"] = time.to_numpy()
+    lines = pd.Series(np.arange(len(df)) + 2, index=df.index)
+    t = df["time"]
+    back = t.diff() < pd.Timedelta(0)
+    if back.any():
+        i = int(np.flatnonzero(back.to_numpy())[0])
+        raise DataError(path, f"timestamps out of order ({int(back.sum())} backward steps): "
+                              f"{t.iloc[i]} follows {t.iloc[i - 1]}", column=column,
+                        row=int(lines.iloc[i]))
+    dup = t.duplicated(keep=False)
+    if dup.any():
+        exact = df.duplicated(keep="first")
+        conflicting = t.duplicated(keep="first") & ~exact
+        if conflicting.any() or not drop_exact_duplicates:
+            i = int(np.flatnonzero((conflicting if conflicting.any() else dup).to_numpy())[0])
+            raise DataError(path, f"duplicated timestamp {t.iloc[i]} with different values",
+                            column=column, row=int(lines.iloc[i]))
+        repairs["exact_duplicate_rows_dropped"] = int(exact.sum())
+        df = df.loc[~exact]
+    values = df.drop(columns="time")
+    if drop_all_nan and values.shape[1]:
+        empty = values.isna().all(axis=1)
+        if empty.any():
+            repairs["all_nan_rows_dropped"] = int(empty.sum())
+            df = df.loc[~empty]
+    df = df.reset_index(drop=True)
+    df.attrs["source"] = source
+    df.attrs["repairs"] = repairs
+    return df
+
+
+def screen_range(df: pd.DataFrame, limits: Mapping[str, tuple[float, float]]) -> pd.DataFrame:
+    """Set physically impossible values to NaN (counted per column in ``attrs['repairs']``)."""
+    repairs = dict(df.attrs.get("repairs", {}))
+    for col, (lo, hi) in limits.items():
+        if col in df.columns:
+            bad = (df[col] < lo) | (df[col] > hi)
+            if bad.any():
+                repairs[f"{col}_outside_{lo:g}_{hi:g}_set_nan"] = int(bad.sum())
+                df.loc[bad, col] = np.nan
+    df.attrs["repairs"] = repairs
+    return df
+
+
+def nan_stretches(mask: pd.Series | np.ndarray) -> list[tuple[int, int]]:
+    """(start, length) of each run of True in a boolean mask."""
+    m = np.asarray(mask, dtype=bool)
+    if not m.any():
+        return []
+    d = np.diff(np.concatenate([[0], m.astype(int), [0]]))
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    return [(int(s), int(e - s)) for s, e in zip(starts, ends)]
+
+
+Parser = Callable[[pd.Series, Path, str], pd.Series]
