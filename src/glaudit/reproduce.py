@@ -1,0 +1,168 @@
+"""Execute the notebooks headlessly with papermill and record every artifact in a manifest.
+
+* Executed notebooks go to ``build/<profile>/notebooks/``.
+* Figures (PNG and PDF) and tables (CSV and LaTeX) go to ``figures/`` and ``tables/`` for the
+  ``paper`` profile and to ``build/<profile>/figures|tables`` otherwise.
+* Each output folder holds ``manifest.json``: a list of ``{id, path, notebook, profile,
+  commit, created}``, where ``id`` is the preprint's label (``tab:500k``, ``S1a``, ``figS1``,
+  ...), ``gap:`` for the sim-to-real gap artifacts and ``data:`` for the data descriptions.
+
+Notebooks register artifacts through :class:`Artifacts`; every file is written atomically.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+from glaudit import paths
+from glaudit.errors import ConfigError, GlauditError
+from glaudit.profiles import Profile, get_profile
+
+KERNEL = "python3"  # the venv's own ipykernel; notebooks carry no machine-specific kernelspec
+
+
+class ReproduceError(GlauditError):
+    """A notebook failed; the message names the notebook and the cell."""
+
+
+def commit_id(root: Path = paths.ROOT) -> str:
+    """``git rev-parse HEAD`` of the checkout, ``+dirty`` when tracked files changed."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=root, capture_output=True, text=True, check=True).stdout
+        return head + ("+dirty" if dirty.strip() else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def output_dirs(profile: Profile, build_root: Path | None = None) -> tuple[Path, Path]:
+    """(figures, tables) folders for a profile."""
+    if profile.writes_repo_outputs and build_root is None:
+        return paths.FIGURES, paths.TABLES
+    base = (build_root or paths.BUILD) / profile.name
+    return base / "figures", base / "tables"
+
+
+def atomic_write(path: Path, write) -> None:
+    """Call ``write(tmp_path)`` and move the result onto ``path`` only when it succeeded."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _rel(path: Path) -> str:
+    try:
+        return str(path.resolve().relative_to(paths.ROOT))
+    except ValueError:
+        return str(path.resolve())
+
+
+def update_manifest(folder: Path, entries: list[dict]) -> Path:
+    """Replace the entries with the same (id, path) in ``folder/manifest.json``; keep others."""
+    mf = folder / "manifest.json"
+    old = json.loads(mf.read_text()) if mf.is_file() else []
+    keys = {(e["id"], e["path"]) for e in entries}
+    merged = [e for e in old if (e["id"], e["path"]) not in keys] + entries
+    merged.sort(key=lambda e: (e["notebook"], e["id"], e["path"]))
+    atomic_write(mf, lambda p: p.write_text(json.dumps(merged, indent=1) + "\n"))
+    return mf
+
+
+@dataclass
+class Artifacts:
+    """Where a notebook writes its figures and tables, and their manifest entries."""
+
+    figures_dir: Path
+    tables_dir: Path
+    notebook: str
+    profile: str
+
+    def __post_init__(self):
+        self.figures_dir, self.tables_dir = Path(self.figures_dir), Path(self.tables_dir)
+        self.commit = commit_id()
+
+    def _entry(self, aid: str, path: Path) -> dict:
+        return {"id": aid, "path": _rel(path), "notebook": self.notebook,
+                "profile": self.profile, "commit": self.commit,
+                "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+
+    def figure(self, fig, aid: str, name: str) -> list[Path]:
+        """Save a matplotlib figure as ``<name>.png`` and ``<name>.pdf``."""
+        out = []
+        for ext in ("png", "pdf"):
+            p = self.figures_dir / f"{name}.{ext}"
+            atomic_write(p, lambda t, ext=ext: fig.savefig(t, format=ext, dpi=150,
+                                                           bbox_inches="tight",
+                                                           metadata=None if ext == "png" else
+                                                           {"CreationDate": None}))
+            out.append(p)
+        update_manifest(self.figures_dir, [self._entry(aid, p) for p in out])
+        return out
+
+    def table(self, df, aid: str, name: str, *, caption: str = "", float_format: str = "%.3f",
+              index: bool = False) -> list[Path]:
+        """Save a DataFrame as ``<name>.csv`` and ``<name>.tex`` (booktabs)."""
+        csv = self.tables_dir / f"{name}.csv"
+        tex = self.tables_dir / f"{name}.tex"
+        atomic_write(csv, lambda p: df.to_csv(p, index=index, float_format=float_format))
+
+        def _tex(p: Path):
+            body = df.to_latex(index=index, float_format=lambda v: float_format % v,
+                               caption=caption or None, label=aid, escape=True)
+            p.write_text(body)
+        atomic_write(tex, _tex)
+        update_manifest(self.tables_dir, [self._entry(aid, csv), self._entry(aid, tex)])
+        return [csv, tex]
+
+
+def notebooks(only: list[str] | None = None) -> list[Path]:
+    """Notebooks in ``notebooks/`` in order; ``only`` selects by stem or file name."""
+    found = sorted(paths.NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
+    if not only:
+        return found
+    by = {p.stem: p for p in found} | {p.name: p for p in found}
+    unknown = [o for o in only if o not in by]
+    if unknown:
+        raise ConfigError(f"unknown notebook(s) {unknown}; present: {[p.stem for p in found]}")
+    return [by[o] for o in only]
+
+
+def run(profile_name: str, only: list[str] | None = None, *, build_root: Path | None = None,
+        log=print) -> list[Path]:
+    """Execute notebooks under a profile; return the executed notebook paths."""
+    import papermill as pm
+    from papermill.exceptions import PapermillExecutionError
+
+    profile = get_profile(profile_name)
+    os.environ.setdefault("MPLBACKEND", "Agg")  # the kernel inherits it: no display needed
+    figures, tables = output_dirs(profile, build_root)
+    executed_dir = (build_root or paths.BUILD) / profile.name / "notebooks"
+    executed_dir.mkdir(parents=True, exist_ok=True)
+    done = []
+    for nb in notebooks(only):
+        params = {"profile": profile.name, "figures_dir": str(figures),
+                  "tables_dir": str(tables), **profile.parameters(nb.stem)}
+        out = executed_dir / nb.name
+        log(f"[{profile.name}] {nb.name} -> {_rel(out)}")
+        try:
+            pm.execute_notebook(str(nb), str(out), parameters=params, kernel_name=KERNEL,
+                                cwd=str(nb.parent), progress_bar=False, log_output=False)
+        except PapermillExecutionError as exc:
+            raise ReproduceError(f"notebook {nb.name} failed in cell {exc.cell_index} "
+                                 f"(execution count {exc.exec_count}): {exc.ename}: "
+                                 f"{exc.evalue}; executed copy at {_rel(out)}") from exc
+        done.append(out)
+    return done
