@@ -128,9 +128,9 @@ class Artifacts:
         return [csv, tex]
 
 
-def notebooks(only: list[str] | None = None) -> list[Path]:
+def notebooks(only: list[str] | None = None, notebook_dir: Path | None = None) -> list[Path]:
     """Notebooks in ``notebooks/`` in order; ``only`` selects by stem or file name."""
-    found = sorted(paths.NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
+    found = sorted(Path(notebook_dir or paths.NOTEBOOKS).glob("[0-9][0-9]_*.ipynb"))
     if not only:
         return found
     by = {p.stem: p for p in found} | {p.name: p for p in found}
@@ -140,8 +140,17 @@ def notebooks(only: list[str] | None = None) -> list[Path]:
     return [by[o] for o in only]
 
 
+def _source_line(nb: Path, index: int) -> str:
+    import nbformat
+
+    cells = nbformat.read(nb, as_version=4).cells
+    if 0 <= index < len(cells):
+        return (cells[index].source.strip().splitlines() or [""])[0][:60]
+    return ""
+
+
 def run(profile_name: str, only: list[str] | None = None, *, build_root: Path | None = None,
-        log=print) -> list[Path]:
+        notebook_dir: Path | None = None, log=print) -> list[Path]:
     """Execute notebooks under a profile; return the executed notebook paths."""
     import papermill as pm
     from papermill.exceptions import PapermillExecutionError
@@ -152,7 +161,7 @@ def run(profile_name: str, only: list[str] | None = None, *, build_root: Path | 
     executed_dir = (build_root or paths.BUILD) / profile.name / "notebooks"
     executed_dir.mkdir(parents=True, exist_ok=True)
     done = []
-    for nb in notebooks(only):
+    for nb in notebooks(only, notebook_dir):
         params = {"profile": profile.name, "figures_dir": str(figures),
                   "tables_dir": str(tables), **profile.parameters(nb.stem)}
         out = executed_dir / nb.name
@@ -161,8 +170,10 @@ def run(profile_name: str, only: list[str] | None = None, *, build_root: Path | 
             pm.execute_notebook(str(nb), str(out), parameters=params, kernel_name=KERNEL,
                                 cwd=str(nb.parent), progress_bar=False, log_output=False)
         except PapermillExecutionError as exc:
-            raise ReproduceError(f"notebook {nb.name} failed in cell {exc.cell_index} "
-                                 f"(execution count {exc.exec_count}): {exc.ename}: "
+            cell = exc.cell_index + 1 - (1 if params else 0)  # 1-based, in the source notebook
+            first = _source_line(nb, cell - 1)
+            raise ReproduceError(f"notebook {nb.name} failed in cell {cell} ({first!r}, "
+                                 f"execution count {exc.exec_count}): {exc.ename}: "
                                  f"{exc.evalue}; executed copy at {_rel(out)}") from exc
         done.append(out)
     return done

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -80,7 +81,15 @@ class ReplayTables:
 
 
 def replay_tables(store: DataStore, source: str, team: str) -> ReplayTables:
-    """Build the 5-min weather and hourly action/target tables of one team."""
+    """Build the 5-min weather and hourly action/target tables of one team (cached per store;
+    the caller gets its own copies of the frames)."""
+    t = _replay_tables(store, source, team)
+    return ReplayTables(t.source, t.team, t.crop, t.weather.copy(), t.hourly.copy(),
+                        list(t.logged_actions), list(t.notes))
+
+
+@lru_cache(maxsize=32)
+def _replay_tables(store: DataStore, source: str, team: str) -> ReplayTables:
     td = team_data(store, source, team)
     g = on_weather_clock(td, "5min")
     weather = pd.DataFrame({"time": g["time"]})

@@ -71,7 +71,8 @@ def fetch_archive(dataset: str, cache_root: Path, *, url: str | None = None,
 
 def extract_archive(archive: Path, dataset: str, cache_root: Path) -> list[Path]:
     """Move each registered file found in a 7z/zip archive into the cache, verified."""
-    out = []
+    out, absent = [], []
+    Path(cache_root).mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=cache_root) as tmp:
         if archive.suffix == ".7z":
             import py7zr
@@ -93,7 +94,7 @@ def extract_archive(archive: Path, dataset: str, cache_root: Path) -> list[Path]
             hits = [n for n in norm if n == member or n.endswith("/" + member)]
             if not hits:
                 if not entry.optional:
-                    log.warning("%s: %s not in archive", archive.name, member)
+                    absent.append(member)
                 continue
             src = Path(tmp) / norm[hits[0]]
             try:
@@ -103,6 +104,9 @@ def extract_archive(archive: Path, dataset: str, cache_root: Path) -> list[Path]
             dst = Path(cache_root) / entry.path
             atomic_copy(src, dst)
             out.append(dst)
+    if absent:
+        log.warning("%s lacks %d registered file(s): %s", archive.name, len(absent),
+                    ", ".join(absent))
     return out
 
 

@@ -1,0 +1,121 @@
+"""papermill reproduction (the smoke profile end to end), manifests, failures, and the CLI."""
+import json
+import re
+
+import nbformat
+import pytest
+
+from glaudit import cli, reproduce
+from glaudit.errors import ConfigError
+from glaudit.profiles import PROFILES, get_profile
+
+ID = re.compile(r"^(tab:|fig:|S\d+a?$|figS\d+$|gap:|data:)")
+
+
+@pytest.mark.slow
+def test_smoke_profile_runs_every_notebook_and_writes_manifests(mirror, tmp_path, monkeypatch):
+    monkeypatch.setenv("GLAUDIT_AGC_MIRROR", str(mirror))
+    done = reproduce.run("smoke", build_root=tmp_path, log=lambda *_: None)
+    assert [p.name for p in done] == [p.name for p in reproduce.notebooks()]
+    for nb in done:
+        assert nb.parent == tmp_path / "smoke" / "notebooks"
+        cells = nbformat.read(nb, as_version=4).cells
+        assert any("injected-parameters" in c.metadata.get("tags", []) for c in cells)
+    for kind in ("figures", "tables"):
+        mf = json.loads((tmp_path / "smoke" / kind / "manifest.json").read_text())
+        assert mf, kind
+        for e in mf:
+            assert set(e) == {"id", "path", "notebook", "profile", "commit", "created"}
+            assert ID.match(e["id"]), e["id"]
+            assert e["profile"] == "smoke"
+            assert (reproduce.paths.ROOT / e["path"]).is_file() or \
+                (tmp_path / "smoke" / kind / e["path"].split("/")[-1]).is_file()
+    assert (tmp_path / "smoke" / "figures" / "data_coverage.png").stat().st_size > 10_000
+    assert (tmp_path / "smoke" / "figures" / "data_coverage.pdf").is_file()
+    assert (tmp_path / "smoke" / "tables" / "data_yields.tex").read_text().startswith("\\begin")
+
+
+def _notebook(path, code):
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("profile = 'x'", metadata={"tags": ["parameters"]}),
+                nbformat.v4.new_markdown_cell("text"), nbformat.v4.new_code_cell(code)]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                 "language": "python"}
+    nbformat.write(nb, path)
+
+
+def test_failing_cell_names_notebook_and_cell(tmp_path, capsys, monkeypatch):
+    nbdir = tmp_path / "nbs"
+    nbdir.mkdir()
+    _notebook(nbdir / "98_fine.ipynb", "x = 1")
+    _notebook(nbdir / "99_broken.ipynb", "raise RuntimeError('boom')")
+    with pytest.raises(reproduce.ReproduceError,
+                       match=r"notebook 99_broken\.ipynb failed in cell 3 \(.raise Runtime.*RuntimeError: boom"):
+        reproduce.run("smoke", build_root=tmp_path / "b", notebook_dir=nbdir, log=lambda *_: None)
+    assert (tmp_path / "b" / "smoke" / "notebooks" / "98_fine.ipynb").is_file()
+
+
+def test_manifest_update_replaces_only_same_entries(tmp_path):
+    e = {"id": "data:x", "path": "a.csv", "notebook": "n", "profile": "smoke", "commit": "c",
+         "created": "t"}
+    reproduce.update_manifest(tmp_path, [e, {**e, "id": "data:y", "path": "b.csv"}])
+    reproduce.update_manifest(tmp_path, [{**e, "commit": "d"}])
+    mf = json.loads((tmp_path / "manifest.json").read_text())
+    assert [(m["id"], m["commit"]) for m in mf] == [("data:x", "d"), ("data:y", "c")]
+
+
+def test_atomic_write_leaves_old_file_on_failure(tmp_path):
+    p = tmp_path / "t.csv"
+    p.write_text("old")
+
+    def boom(tmp):
+        tmp.write_text("half")
+        raise OSError("disk full")
+    with pytest.raises(OSError):
+        reproduce.atomic_write(p, boom)
+    assert p.read_text() == "old" and [q.name for q in tmp_path.iterdir()] == ["t.csv"]
+
+
+def test_profiles_defined_once_and_paper_writes_repo_outputs():
+    assert set(PROFILES) == {"smoke", "paper"}
+    assert reproduce.output_dirs(get_profile("paper")) == (reproduce.paths.FIGURES,
+                                                           reproduce.paths.TABLES)
+    figs, _ = reproduce.output_dirs(get_profile("smoke"))
+    assert figs == reproduce.paths.BUILD / "smoke" / "figures"
+    with pytest.raises(ConfigError, match="unknown profile"):
+        get_profile("fast")
+    with pytest.raises(ConfigError, match="unknown notebook"):
+        reproduce.notebooks(["00_nothing"])
+
+
+def test_source_notebooks_have_no_outputs_and_a_parameters_cell():
+    for nb_path in reproduce.notebooks():
+        nb = nbformat.read(nb_path, as_version=4)
+        assert nb.metadata["kernelspec"]["name"] == "python3"
+        assert any("parameters" in c.metadata.get("tags", []) for c in nb.cells)
+        for c in nb.cells:
+            if c.cell_type == "code":
+                assert not c.outputs and c.execution_count is None, nb_path.name
+
+
+def test_cli_contexts_json_and_errors(mirror, capsys):
+    assert cli.main(["contexts", "--source", str(mirror), "--sources", "agc4", "--json"]) == 0
+    recs = json.loads(capsys.readouterr().out)
+    assert [r["id"] for r in recs] == ["agc4/Trigger/d001/impute", "agc4/Trigger/d001/exclude"]
+    assert cli.main(["contexts", "--source", str(mirror / "nowhere")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_cli_export_context(mirror, tmp_path, capsys):
+    assert cli.main(["export-context", "--source", str(mirror), "agc4/Trigger/d001/impute",
+                     str(tmp_path / "c")]) == 0
+    assert sorted(p.name for p in (tmp_path / "c").iterdir()) == [
+        "actions.csv", "context.json", "indoor.csv", "weather.csv"]
+
+
+def test_python_m_glaudit_help():
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-m", "glaudit", "--help"], capture_output=True,
+                         text=True)
+    assert out.returncode == 0 and "reproduce" in out.stdout and "fetch" in out.stdout
