@@ -130,7 +130,8 @@ def test_interrupted_download_leaves_nothing_that_verifies(mirror, served, tmp_p
     assert fetch_file(registry.raw_file(SMALL), cache, base_url=url).is_file()
 
 
-def test_fetch_a_whole_dataset_over_http(mirror, served, tmp_path):
+def test_fetch_a_whole_dataset_over_http(mirror, served, tmp_path, monkeypatch):
+    monkeypatch.setenv("GLAUDIT_AGC_MIRROR", str(mirror))  # explicit download wins over a mirror
     root, url, _ = served
     for f in registry.files_of("agc4"):
         _serve(mirror, root, f.path)

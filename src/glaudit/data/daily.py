@@ -21,7 +21,8 @@ UNITS = {
     "co2_dosing": "kg m-2 d-1", "vent_mean": "% open", "vent_day_mean": "% open",
     "screen_mean": "% (energy screen, file convention)", "screen_night_mean": "%",
     "screen_day_mean": "%", "lamp_hours": "h d-1", "pipe_excess": "°C (pipe − air, mean)",
-    "heat_energy": "MJ m-2 d-1", "radiation_sum": "MJ m-2 d-1",
+    "heat_energy": "MJ m-2 d-1", "lamp_kwh": "kWh m-2 d-1 (lamp electricity where logged)",
+    "radiation_sum": "MJ m-2 d-1",
     "radiation_day_mean": "W m-2", "day_hours": "h d-1", "t_out_mean": "°C",
 }
 
@@ -71,6 +72,7 @@ def daily_summary(td: TeamData, freq: str | None = None) -> pd.DataFrame:
     out["vpd_mean"] = vpd_kpa(out["t_air_mean"], out["rh_mean"])
     out["co2_dosing"] = (by["co2_kg"].sum(min_count=1) if "co2_kg" in g else np.nan)
     out["heat_energy"] = np.nan
+    out["lamp_kwh"] = np.nan
     if td.resources is not None:
         res = td.resources.set_index("date")
         if "co2_dosage" in res:  # AGC1 daily resource calculations
@@ -79,6 +81,10 @@ def daily_summary(td: TeamData, freq: str | None = None) -> pd.DataFrame:
             out["heat_energy"] = res["heat_energy"].reindex(out.index)
         if "heat_cons" in res:
             out["heat_energy"] = res["heat_cons"].reindex(out.index)
+        if "elec_lamp" in res:  # AGC1
+            out["lamp_kwh"] = res["elec_lamp"].reindex(out.index)
+        if "elec_high" in res:  # AGC2: electricity is (almost all) lamp use
+            out["lamp_kwh"] = (res["elec_high"] + res["elec_low"]).reindex(out.index)
     out = out.reset_index()
     out.insert(0, "team", td.team)
     out.insert(0, "source", td.source)

@@ -120,7 +120,9 @@ def fetch(source: str | Path | None = None, *, datasets: list[str] | None = None
     ``base_url`` serves the files one by one), the rest from their pinned repository blobs.
     Optional files that cannot be had are reported, not fatal.
     """
-    store = open_store(source, cache=cache, base_url=base_url)
+    # an explicit cache or download location means: download, even if a mirror is configured
+    explicit_download = source is None and (cache is not None or base_url is not None)
+    store = open_store(source, cache=cache, base_url=base_url, use_env=not explicit_download)
     datasets = datasets or list(RECORDS)
     if store.origin == "cache":
         from tqdm.auto import tqdm

@@ -108,13 +108,13 @@ def summarize(statuses: list[FileStatus]) -> list[dict]:
 
 
 def open_store(source: str | Path | None = None, *, cache: str | Path | None = None,
-               base_url: str | None = None) -> DataStore:
+               base_url: str | None = None, use_env: bool = True) -> DataStore:
     """The data store to read from.
 
     ``source`` (or ``$GLAUDIT_AGC_MIRROR``) names a read-only mirror; otherwise the download
     cache is used and files are fetched from the official records on first use.
     """
-    source = source or os.environ.get(MIRROR_ENV)
+    source = source or (os.environ.get(MIRROR_ENV) if use_env else None)
     if source:
         return DataStore(source, "mirror")
     from glaudit.paths import cache_dir
