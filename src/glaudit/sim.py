@@ -105,7 +105,7 @@ def physical_state(env) -> dict:
     x = env.unwrapped.x
     t = float(x[2])
     return {"t_air": t, "rh_air": float(vaporPres2rh(t, x[15])),
-            "co2_air": float(co2dens2ppm(t, x[0]))}
+            "co2_air": float(co2dens2ppm(t, x[0] * 1e-6))}  # state is mg m-3
 
 
 def current_weather(env) -> dict:

@@ -1,0 +1,272 @@
+"""Residual PPO above the rule-controller floor: frozen run specs, a resumable content-addressed
+cache, evaluation traces, and one sweep executor (joblib locally, Dask on a cluster).
+
+A run trains SB3 PPO (MlpPolicy, VecNormalize on observations and rewards) on one vectorised
+env per training start day, then evaluates the deterministic policy for one season per start
+day. ``evaluate_rule_floor`` evaluates the rule controller (zero residual) in exactly the same
+envs. A run's directory ``<cache>/<hash>/`` holds ``spec.json``, ``model.zip``,
+``vecnormalize.pkl``, ``curve.csv``, ``trace.csv.gz`` and ``result.json``; an interrupted run
+restarts from its last checkpoint.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from glaudit import components as C
+from glaudit.sim import CONTROLS, EnvSpec, make_audit_env
+
+SCHEMA = 1  # bump when what a run computes changes, so old cache entries are not reused
+
+
+@dataclass(frozen=True)
+class PPOSettings:
+    """PPO hyperparameters (SB3 defaults except where the budget needs smaller rollouts)."""
+
+    n_steps: int = 2048
+    batch_size: int = 64
+    n_epochs: int = 10
+    learning_rate: float = 3e-4
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """A frozen training run; its hash keys the cache."""
+
+    config: str = "component_tomato"
+    seed: int = 42
+    total_steps: int = 500_000
+    start_days: tuple = (120, 180, 240)
+    growth_year: int = 2010
+    season_days: int = 60
+    residual_scale: float = 0.15
+    weights: tuple = ()
+    ppo: PPOSettings = field(default_factory=PPOSettings)
+    checkpoint_every: int = 50_000
+
+    def env_spec(self, start_day: int) -> EnvSpec:
+        return EnvSpec(self.config, start_day, self.growth_year, self.season_days,
+                       self.residual_scale, tuple(self.weights))
+
+    def key(self) -> str:
+        d = asdict(self)
+        d.pop("checkpoint_every")
+        d["schema"] = SCHEMA
+        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+    @property
+    def name(self) -> str:
+        w = "" if not self.weights else "_" + "_".join(f"{k}{v:g}" for k, v in self.weights)
+        return f"{self.config}{w}_s{self.seed}_{self.total_steps // 1000}k"
+
+
+def _write_json(path: Path, obj) -> None:
+    tmp = path.with_name(f".{path.name}.part")
+    tmp.write_text(json.dumps(obj, indent=1, default=str) + "\n")
+    tmp.replace(path)
+
+
+def rollout(env, policy=None, *, seed: int = 0, label: str = "") -> pd.DataFrame:
+    """One deterministic season in an audit env; one row per 15-min step.
+
+    ``policy(obs) -> action`` in [-1, 1]^6; ``None`` is the rule floor (zero residual).
+    """
+    obs, _ = env.reset(seed=seed)
+    rows = []
+    step = 0
+    while True:
+        action = np.zeros(6, dtype=np.float32) if policy is None else policy(obs)
+        obs, reward, term, trunc, info = env.step(action)
+        row = {"step": step, "reward": float(reward), "native_reward": info["native_reward"],
+               "radiation": info["radiation"], "t_out": info["t_out"]}
+        x = env.unwrapped.x
+        from glaudit.sim import physical_state
+        row.update(physical_state(env))
+        row["hour"] = float(env.unwrapped.hour_of_day)
+        for i, c in enumerate(CONTROLS):
+            row[f"u_rule_{c}"] = float(info["u_rule"][i])
+            row[f"u_res_{c}"] = float(info["u_residual"][i])
+            row[c] = float(info["u_final"][i])
+        row.update({k: info[f"r_{k}"] for k in C.NAMES})
+        rows.append(row)
+        step += 1
+        if term or trunc:
+            break
+    df = pd.DataFrame(rows)
+    df.insert(0, "label", label)
+    del x
+    return df
+
+
+def _make_vec(spec: RunSpec):
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    fns = [lambda d=d: make_audit_env(spec.env_spec(d)) for d in spec.start_days]
+    return DummyVecEnv(fns)
+
+
+class _Curve:
+    """SB3 callback state: per finished training episode, its native return."""
+
+    def __init__(self):
+        self.rows = []
+
+    def callback(self):
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        outer = self
+
+        class CB(BaseCallback):
+            def __init__(self):
+                super().__init__()
+                self.acc = None
+
+            def _on_step(self) -> bool:
+                infos, dones = self.locals["infos"], self.locals["dones"]
+                if self.acc is None:
+                    self.acc = np.zeros(len(infos))
+                for i, (info, done) in enumerate(zip(infos, dones)):
+                    self.acc[i] += info.get("native_reward", 0.0)
+                    if done:
+                        outer.rows.append({"timesteps": int(self.num_timesteps), "env": i,
+                                           "native_return": float(self.acc[i])})
+                        self.acc[i] = 0.0
+                return True
+        return CB()
+
+
+def train(spec: RunSpec, cache: Path, *, progress: bool = False) -> dict:
+    """Train (or resume, or reuse) one run; returns its result dict."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(1)
+    run = Path(cache) / spec.key()
+    result = run / "result.json"
+    if result.is_file():
+        return json.loads(result.read_text())
+    run.mkdir(parents=True, exist_ok=True)
+    _write_json(run / "spec.json", {"name": spec.name, "key": spec.key(), **asdict(spec)})
+    ck_model, ck_norm, ck_curve = run / "checkpoint.zip", run / "checkpoint_vecnorm.pkl", \
+        run / "checkpoint_curve.csv"
+    venv = _make_vec(spec)
+    curve = _Curve()
+    if ck_model.is_file() and ck_norm.is_file():
+        norm = VecNormalize.load(str(ck_norm), venv)
+        model = PPO.load(str(ck_model), env=norm, device="cpu")
+        if ck_curve.is_file():
+            curve.rows = pd.read_csv(ck_curve).to_dict("records")
+    else:
+        norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=spec.ppo.gamma)
+        model = PPO("MlpPolicy", norm, seed=spec.seed, device="cpu", verbose=0,
+                    **asdict(spec.ppo))
+    while model.num_timesteps < spec.total_steps:
+        chunk = min(spec.checkpoint_every, spec.total_steps - model.num_timesteps)
+        model.learn(chunk, reset_num_timesteps=False, callback=curve.callback(),
+                    progress_bar=progress)
+        model.save(str(run / ".checkpoint.part.zip"))
+        os.replace(run / ".checkpoint.part.zip", ck_model)
+        norm.save(str(run / ".checkpoint_vecnorm.part"))
+        os.replace(run / ".checkpoint_vecnorm.part", ck_norm)
+        pd.DataFrame(curve.rows, columns=["timesteps", "env", "native_return"]).to_csv(
+            ck_curve, index=False)
+    shutil.copyfile(ck_model, run / "model.zip")
+    shutil.copyfile(ck_norm, run / "vecnormalize.pkl")
+    pd.DataFrame(curve.rows, columns=["timesteps", "env", "native_return"]).to_csv(
+        run / "curve.csv", index=False)
+    trace = evaluate_policy(spec, model, norm)
+    trace.to_csv(run / "trace.csv.gz", index=False)
+    out = summarize_trace(trace) | {"name": spec.name, "key": spec.key(), "config": spec.config,
+                                    "seed": spec.seed, "total_steps": spec.total_steps}
+    _write_json(result, out)
+    for p in (ck_model, ck_norm, ck_curve):
+        p.unlink(missing_ok=True)
+    return out
+
+
+def evaluate_policy(spec: RunSpec, model, norm) -> pd.DataFrame:
+    """Deterministic evaluation: one season per start day, observations normalised with the
+    frozen training statistics."""
+    norm.training = False
+
+    def policy(obs):
+        o = norm.normalize_obs(obs[None, :])
+        return model.predict(o, deterministic=True)[0][0]
+    traces = []
+    for d in spec.start_days:
+        env = make_audit_env(spec.env_spec(d))
+        t = rollout(env, policy, seed=spec.seed, label=spec.name)
+        t.insert(1, "start_day", d)
+        traces.append(t)
+    return pd.concat(traces, ignore_index=True)
+
+
+def evaluate_rule_floor(spec: RunSpec) -> pd.DataFrame:
+    """The rule controller (zero residual) in the same envs as ``spec``."""
+    traces = []
+    for d in spec.start_days:
+        t = rollout(make_audit_env(spec.env_spec(d)), None, seed=spec.seed, label="rule_floor")
+        t.insert(1, "start_day", d)
+        traces.append(t)
+    return pd.concat(traces, ignore_index=True)
+
+
+def summarize_trace(trace: pd.DataFrame) -> dict:
+    """Native return per start day and its mean; component sums (per season)."""
+    per_day = trace.groupby("start_day")["native_reward"].sum()
+    comps = trace.groupby("start_day")[list(C.NAMES)].sum().mean()
+    return {"native_return": float(per_day.mean()),
+            "native_return_by_start_day": {str(int(k)): float(v) for k, v in per_day.items()},
+            "reward_return": float(trace.groupby("start_day")["reward"].sum().mean()),
+            "components": {k: float(v) for k, v in comps.items()},
+            "actuation_proxy_mean": float(trace["actuation_proxy"].mean())}
+
+
+def load_trace(spec: RunSpec, cache: Path) -> pd.DataFrame:
+    return pd.read_csv(Path(cache) / spec.key() / "trace.csv.gz")
+
+
+def load_curve(spec: RunSpec, cache: Path) -> pd.DataFrame:
+    return pd.read_csv(Path(cache) / spec.key() / "curve.csv")
+
+
+def _train_one(spec: RunSpec, cache: str) -> dict:
+    return train(spec, Path(cache))
+
+
+def run_sweep(specs: list[RunSpec], cache: Path, *, n_jobs: int | None = None,
+              scheduler: str | None = None) -> list[dict]:
+    """Train every spec through one executor: joblib processes (one per core by default), or a
+    Dask cluster at ``scheduler`` (``tcp://host:port``). Finished runs come from the cache."""
+    from joblib import Parallel, delayed, parallel_config
+    from tqdm.auto import tqdm
+
+    n_jobs = n_jobs or os.cpu_count() or 1
+    todo = [delayed(_train_one)(s, str(cache)) for s in specs]
+    if scheduler:
+        from dask.distributed import Client
+
+        with Client(scheduler) as client, parallel_config(backend="dask"):
+            out = Parallel(return_as="list")(todo)
+            del client
+        return out
+    if n_jobs == 1:
+        return [_train_one(s, str(cache)) for s in tqdm(specs, desc="runs")]
+    return list(tqdm(Parallel(n_jobs=n_jobs, return_as="generator")(todo), total=len(specs),
+                     desc="runs"))
+
+
+def with_steps(spec: RunSpec, total_steps: int) -> RunSpec:
+    return replace(spec, total_steps=total_steps)

@@ -1,0 +1,91 @@
+"""Tiny real PPO runs: cache, resume after interruption, determinism, the executors."""
+import json
+from dataclasses import replace
+
+import pandas as pd
+import pytest
+
+from glaudit import train as T
+
+TINY = T.RunSpec("component_tomato", seed=42, total_steps=256, start_days=(120, 180),
+                 season_days=1, ppo=T.PPOSettings(n_steps=64, batch_size=64, n_epochs=1),
+                 checkpoint_every=128)
+
+
+def test_run_writes_cache_and_reuses_it(tmp_path):
+    r = T.train(TINY, tmp_path)
+    run = tmp_path / TINY.key()
+    assert {"spec.json", "model.zip", "vecnormalize.pkl", "curve.csv", "trace.csv.gz",
+            "result.json"} <= {p.name for p in run.iterdir()}
+    assert json.loads((run / "spec.json").read_text())["seed"] == 42
+    trace = T.load_trace(TINY, tmp_path)
+    assert set(trace["start_day"]) == {120, 180} and len(trace) == 2 * 97  # gl-gym runs N + 1 steps
+    assert {"u_rule_co2", "u_res_co2", "co2", "native_reward", "temperature_comfort"} <= set(trace)
+    assert (trace["u_res_boil"].abs() <= 0.15 + 1e-9).all()
+    assert r["native_return"] == pytest.approx(trace.groupby("start_day").native_reward.sum().mean())
+    (run / "trace.csv.gz").write_bytes(b"")  # a reused run must not retrain: result is read
+    assert T.train(TINY, tmp_path) == r
+
+
+def test_same_seed_gives_identical_evaluation_trace(tmp_path):
+    T.train(TINY, tmp_path / "a")
+    T.train(TINY, tmp_path / "b")
+    pd.testing.assert_frame_equal(T.load_trace(TINY, tmp_path / "a"), T.load_trace(TINY, tmp_path / "b"))
+
+
+def test_interrupted_run_resumes_from_checkpoint(tmp_path, monkeypatch):
+    import stable_baselines3 as sb3
+
+    real_learn = sb3.PPO.learn
+    calls = []
+
+    def learn(self, *a, **k):
+        if len(calls) == 1 and not resumed:
+            raise KeyboardInterrupt("simulated interruption in the second chunk")
+        out = real_learn(self, *a, **k)
+        calls.append(self.num_timesteps)
+        return out
+    resumed = False
+    monkeypatch.setattr(sb3.PPO, "learn", learn)
+    with pytest.raises(KeyboardInterrupt):
+        T.train(TINY, tmp_path)
+    run = tmp_path / TINY.key()
+    assert calls == [128] and (run / "checkpoint.zip").is_file()
+    assert not (run / "result.json").exists()
+    resumed = True
+    calls.clear()
+    r = T.train(TINY, tmp_path)
+    assert calls == [256]  # only the missing chunk was trained
+    assert (run / "result.json").is_file() and not (run / "checkpoint.zip").exists()
+    assert r["total_steps"] == 256
+
+
+def test_spec_hash_covers_every_field():
+    assert TINY.key() != replace(TINY, seed=123).key()
+    assert TINY.key() != replace(TINY, weights=(("screen", 0.0),)).key()
+    assert TINY.key() == replace(TINY, checkpoint_every=999).key()
+    assert TINY.name == "component_tomato_s42_0k"
+
+
+def test_rule_floor_is_zero_residual(tmp_path):
+    f = T.evaluate_rule_floor(TINY)
+    assert (f["u_res_boil"] == 0).all() and (f["boil"] == f["u_rule_boil"]).all()
+
+
+def test_sweep_with_joblib_processes_and_cache(tmp_path):
+    specs = [TINY, replace(TINY, seed=123)]
+    out = T.run_sweep(specs, tmp_path, n_jobs=2)
+    assert [o["seed"] for o in out] == [42, 123]
+    assert T.run_sweep(specs, tmp_path, n_jobs=1) == out  # from the cache
+
+
+@pytest.mark.slow
+def test_sweep_on_a_local_two_worker_dask_cluster(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        out = T.run_sweep([TINY, replace(TINY, seed=456)], tmp_path,
+                          scheduler=cluster.scheduler_address)
+    assert sorted(o["seed"] for o in out) == [42, 456]
+    assert all((tmp_path / T.RunSpec.key(s) / "result.json").is_file()
+               for s in [TINY, replace(TINY, seed=456)])
