@@ -15,6 +15,7 @@ ID = re.compile(r"^(tab:|fig:|S\d+a?$|figS\d+$|gap:|data:)")
 @pytest.mark.slow
 def test_smoke_profile_runs_every_notebook_and_writes_manifests(mirror, tmp_path, monkeypatch):
     monkeypatch.setenv("GLAUDIT_AGC_MIRROR", str(mirror))
+    monkeypatch.setenv("GLAUDIT_RUNS", str(tmp_path / "runs"))
     done = reproduce.run("smoke", build_root=tmp_path, log=lambda *_: None)
     assert [p.name for p in done] == [p.name for p in reproduce.notebooks()]
     for nb in done:
@@ -33,6 +34,10 @@ def test_smoke_profile_runs_every_notebook_and_writes_manifests(mirror, tmp_path
     assert (tmp_path / "smoke" / "figures" / "data_coverage.png").stat().st_size > 10_000
     assert (tmp_path / "smoke" / "figures" / "data_coverage.pdf").is_file()
     assert (tmp_path / "smoke" / "tables" / "data_yields.tex").read_text().startswith("\\begin")
+    ids = {e["id"] for k in ("figures", "tables")
+           for e in json.loads((tmp_path / "smoke" / k / "manifest.json").read_text())}
+    assert {"S1a", "tab:component_reward_terms", "fig:diagnostic_workflow", "tab:500k", "figS1",
+            "fig:co2_bins", "S12", "S1", "S2", "S3", "S4"} <= ids
 
 
 def _notebook(path, code):

@@ -27,25 +27,46 @@ class Profile:
         return {**self.common, **self.notebooks.get(notebook, {})}
 
 
+_SMOKE_PPO = {"season_days": 1, "start_days": [120, 180, 240], "growth_year": 2010,
+              "n_steps": 64, "batch_size": 64, "n_epochs": 1, "checkpoint_every": 50_000,
+              "seeds": [42, 456], "n_jobs": 2}
+_PAPER_PPO = {"season_days": 60, "start_days": [120, 180, 240], "growth_year": 2010,
+              "n_steps": 2048, "batch_size": 64, "n_epochs": 10, "checkpoint_every": 50_000,
+              "seeds": [42, 123, 456], "n_jobs": 2}
+
 PROFILES: dict[str, Profile] = {
     "smoke": Profile(
         name="smoke",
         description="CI: every notebook end to end with tiny budgets (outputs in build/smoke)",
         writes_repo_outputs=False,
-        expected_minutes="about 2 on 2 cores",
+        expected_minutes="about 6 on 2 cores",
         common={"seed": 0},
         notebooks={
             "00_data": {"max_windows": 1, "coverage_freq": "1D"},
+            "01_components": {"season_days": 1},
+            "02_learnability": {**_SMOKE_PPO, "total_steps": 384},
+            "03_co2_timing": {**_SMOKE_PPO, "total_steps": 384, "replay_seeds": [42, 456]},
+            "04_ablation": {**_SMOKE_PPO, "total_steps": 192,
+                            "pairs_of": ["temperature_comfort", "temperature_direction"]},
+            "07_actuation_sweep": {**_SMOKE_PPO, "total_steps": 192,
+                                   "proxy_weights": [0.0, 1.0]},
         },
     ),
     "paper": Profile(
         name="paper",
         description="the preprint's budgets; writes figures/ and tables/",
         writes_repo_outputs=True,
-        expected_minutes="about 2 for 00_data (later notebooks: hours of PPO training)",
+        expected_minutes="about 2 for 00_data and 01; PPO notebooks: about 1.5 h (02/03) and "
+                         "several hours (04, 07) on 2 cores, cached in data/runs",
         common={"seed": 0},
         notebooks={
             "00_data": {"max_windows": 1, "coverage_freq": "1D"},
+            "01_components": {"season_days": 60},
+            "02_learnability": {**_PAPER_PPO, "total_steps": 500_000},
+            "03_co2_timing": {**_PAPER_PPO, "total_steps": 500_000, "replay_seeds": [42, 456]},
+            "04_ablation": {**_PAPER_PPO, "total_steps": 100_000, "pairs_of": None},
+            "07_actuation_sweep": {**_PAPER_PPO, "total_steps": 100_000,
+                                   "proxy_weights": [0.0, 0.3, 0.5, 0.7, 1.0, 1.5]},
         },
     ),
 }

@@ -1,0 +1,39 @@
+"""The preprint's reported numbers, for side-by-side display only (never used as results).
+
+Source: ``../shared/paper/calibration_first_reward_audit.tex`` (tables and results text).
+"""
+TAB_500K = {  # native reward mean ± sd over 3 seeds, margin vs scalar
+    "Scalar-reward tomato baseline": (168.82, 0.99, None, None, "PASS"),
+    "Component-reward tomato": (169.54, 0.78, 0.72, 0.45, "PASS"),
+    "Component-reward cucumber": (169.47, 0.42, 0.66, 0.72, "PASS"),
+}
+CO2_TIMING = {  # replay seed: contrast component, contrast scalar, margin, 100-200 bin margin
+    42: {"contrast_component": 0.452, "contrast_scalar": 0.437, "contrast_margin": 0.015,
+         "margin_100-200": 0.067},
+    456: {"contrast_component": 0.464, "contrast_scalar": 0.378, "contrast_margin": 0.086,
+          "margin_100-200": -0.014},
+}
+S1 = {  # configuration: native mean, sd, delta vs full, delta vs scalar
+    "Scalar-reward tomato baseline": (161.178, 1.288, -0.902, 0.000),
+    "Full component-reward tomato": (162.079, 2.411, 0.000, 0.902),
+    "No gated CO2 term": (161.315, 1.887, -0.764, 0.138),
+    "No actuation proxy": (160.965, 2.565, -1.114, -0.212),
+    "No humidity term": (162.640, 2.070, 0.560, 1.462),
+    "No screen term": (161.240, 2.484, -0.839, 0.063),
+}
+S2 = {"Temperature direction": 0.0056, "Temperature comfort": 0.0043, "Actuation proxy": 0.0039,
+      "Screen": 0.0029, "CO2 direction": 0.0027, "Light": -0.0021, "Humidity/VPD": -0.0019}
+S3 = {"Temperature comfort x Temperature direction": 0.0099,
+      "Temperature direction x Actuation proxy": 0.0095,
+      "Temperature direction x Screen": 0.0085,
+      "Temperature direction x CO2 direction": 0.0083,
+      "Temperature comfort x Actuation proxy": 0.0082}
+S4 = {  # (configuration, weight): reward mean, sd, proxy mean, sd
+    ("Scalar baseline", "fixed"): (0.5596, 0.0045, -0.6498, 0.0969),
+    ("Component reward", 0.0): (0.5589, 0.0074, -0.4799, 0.1952),
+    ("Component reward", 0.3): (0.5615, 0.0070, -0.5196, 0.0507),
+    ("Component reward", 0.5): (0.5663, 0.0028, -0.4747, 0.0213),
+    ("Component reward", 0.7): (0.5548, 0.0048, -0.4857, 0.1241),
+    ("Component reward", 1.0): (0.5628, 0.0084, -0.6094, 0.0739),
+    ("Component reward", 1.5): (0.5654, 0.0033, -0.5646, 0.1798),
+}
