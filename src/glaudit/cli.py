@@ -71,8 +71,13 @@ def cmd_export(a) -> int:
 
 
 def cmd_reproduce(a) -> int:
-    from glaudit.reproduce import run
+    import os
 
+    from glaudit.reproduce import run
+    from glaudit.train import SCHEDULER_ENV
+
+    if a.scheduler:
+        os.environ[SCHEDULER_ENV] = a.scheduler  # the notebooks' sweeps inherit it
     run(a.profile, a.only)
     return 0
 
@@ -112,6 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", help="execute the notebooks with papermill")
     r.add_argument("--profile", required=True, choices=["smoke", "paper"])
     r.add_argument("--only", nargs="+", metavar="NOTEBOOK", help="notebook stems, e.g. 00_data")
+    r.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the notebooks' training sweeps on a Dask cluster (tcp://host:port)")
     r.set_defaults(func=cmd_reproduce)
     return p
 

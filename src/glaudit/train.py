@@ -23,6 +23,7 @@ import pandas as pd
 from glaudit import components as C
 from glaudit.sim import CONTROLS, EnvSpec, make_audit_env
 
+SCHEDULER_ENV = "GLAUDIT_DASK_SCHEDULER"
 SCHEMA = 1  # bump when what a run computes changes, so old cache entries are not reused
 
 
@@ -249,10 +250,12 @@ def _train_one(spec: RunSpec, cache: str) -> dict:
 def run_sweep(specs: list[RunSpec], cache: Path, *, n_jobs: int | None = None,
               scheduler: str | None = None) -> list[dict]:
     """Train every spec through one executor: joblib processes (one per core by default), or a
-    Dask cluster at ``scheduler`` (``tcp://host:port``). Finished runs come from the cache."""
+    Dask cluster at ``scheduler`` (``tcp://host:port``; default ``$GLAUDIT_DASK_SCHEDULER``,
+    which ``glaudit reproduce --scheduler`` sets). Finished runs come from the cache."""
     from joblib import Parallel, delayed, parallel_config
     from tqdm.auto import tqdm
 
+    scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
     n_jobs = n_jobs or os.cpu_count() or 1
     todo = [delayed(_train_one)(s, str(cache)) for s in specs]
     if scheduler:
