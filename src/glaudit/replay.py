@@ -1,0 +1,261 @@
+"""Open-loop replay of logged greenhouse actions through GreenLight, with parameter vectors.
+
+Given a :class:`~glaudit.data.contract.Context` (logged weather, hourly actions, indoor
+targets) and GreenLight parameter overrides, :func:`replay` integrates the whole window in one
+CasADi call (``mapaccum`` over a 5-min step function) and returns air temperature, RH, CO2,
+vapour pressure and pipe temperature at 5-min resolution and as hourly means.
+
+Mapping of logged actuators to GreenLight controls (all clipped to [0, 1]; hourly logs are held
+over their hour):
+
+* ``uVent`` = mean(lee, wind vent opening %) / 100 (GreenLight has one roof vent);
+* ``uThScr`` = energy screen % closed / 100; ``uBlScr`` = blackout screen % closed / 100;
+* ``uLamp`` = lamp % on / 100;
+* ``uCO2`` = logged dosing (kg m-2 h-1) / capacity (phiExtCo2 / aFlr, converted); where only a
+  setpoint is logged (AGC1, AGC3): the setpoint-derived proxy clip((CO2_sp − CO2_air,logged)
+  / 100 ppm, 0, 1) by day (radiation > 50 W m-2), 0 at night;
+* ``uBoil``: a proportional tracking rule inside the step, uBoil = clip(0.2 °C⁻¹ (T_pipe,logged
+  − T_pipe,sim), 0, 1), since GreenLight's pipe temperature is a state driven only by the boiler
+  valve. Where no pipe temperature is logged, the heating setpoint is tracked with the air
+  temperature instead (gain 0.5 °C⁻¹). The replayed pipe temperature's own error is reported.
+
+Derived parameters are recomputed from base ones (:func:`parameter_vector`); gl-gym computes
+them once. Solver failures, NaN and blow-ups are caught and returned as a failed result.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+
+from glaudit.data.contract import Context
+from glaudit.errors import ConfigError, DataError
+
+STEP_S = 300.0
+PIPE_GAIN = 0.2      # uBoil per °C of pipe-temperature shortfall
+HEAT_SP_GAIN = 0.5   # uBoil per °C of air below the heating setpoint (no pipe logged)
+PARAMETERS = {46: "aFlr", 47: "aCov", 48: "hAir", 49: "hGh", 50: "cHecIn", 56: "hVent",
+              59: "cDgh", 60: "cLeakage", 61: "cWgh", 108: "pBoil", 109: "phiExtCo2",
+              172: "thetaLampMax"}
+BY_NAME = {v: k for k, v in PARAMETERS.items()}
+
+
+@lru_cache(maxsize=1)
+def default_parameters() -> np.ndarray:
+    from gl_gym.configs.default_params import init_default_params
+
+    return np.asarray(init_default_params(208), dtype=np.float64)
+
+
+def parameter_vector(overrides: Mapping | None = None) -> np.ndarray:
+    """GreenLight's 208 parameters with ``overrides`` (index or name → value) and the derived
+    parameters that depend on them recomputed:
+
+    * pBoil (108) = 130 aFlr and phiExtCo2 (109) = 5 aFlr, unless given themselves;
+    * capAir (112) = hAir ρair cpAir, capTop (120) = (hGh − hAir) ρair cpAir,
+      capCo2Air (122) = hAir, capCo2Top (123) = hGh − hAir.
+    """
+    p = default_parameters().copy()
+    given = set()
+    for k, v in (overrides or {}).items():
+        i = BY_NAME.get(k, k) if isinstance(k, str) else int(k)
+        if not isinstance(i, int) or not 0 <= i < len(p):
+            raise ConfigError(f"unknown GreenLight parameter {k!r}; named ones: {sorted(BY_NAME)}")
+        p[i] = float(v)
+        given.add(i)
+    if 108 not in given:
+        p[108] = 130.0 * p[46]
+    if 109 not in given:
+        p[109] = 5.0 * p[46]
+    p[112] = p[48] * p[111] * p[23]
+    p[120] = (p[49] - p[48]) * p[111] * p[23]
+    p[122] = p[48]
+    p[123] = p[49] - p[48]
+    return p
+
+
+def _sat_vp(t):
+    return 610.78 * np.exp(17.2694 * t / (t + 238.3))
+
+
+def _ppm_to_mg(t, ppm):
+    return 1e6 * 101325 * 44.01e-3 * ppm * 1e-6 / (8.3144598 * (t + 273.15))
+
+
+def weather_matrix(ctx: Context) -> np.ndarray:
+    """The (N, 10) GreenLight disturbance matrix on the context's 5-min weather rows."""
+    w = ctx.weather.set_index("time").sort_index()
+    w = w.interpolate(method="time", limit_direction="both")
+    missing = [c for c in ("radiation", "t_out", "rh_out") if w[c].isna().all()]
+    if missing:
+        raise DataError(ctx.id, f"weather lacks usable channel(s) {missing}")
+    t_out = w["t_out"].to_numpy(float)
+    sigma = 5.67e-8
+    if "pyrgeo" in w and w["pyrgeo"].notna().any():  # net long-wave, sensor at outdoor temp
+        t_sky = ((t_out + 273.15) ** 4 + w["pyrgeo"].fillna(-60.0).to_numpy() / sigma) ** 0.25 - 273.15
+    else:
+        t_sky = t_out - 20.0
+    co2_out = w["co2_out"].fillna(400.0).to_numpy() if "co2_out" in w else np.full(len(w), 400.0)
+    wind = w["wind_speed"].fillna(2.0).to_numpy() if "wind_speed" in w else np.full(len(w), 2.0)
+    sec_of_year = ((w.index - pd.to_datetime(w.index.year.astype(str) + "-01-01")
+                    .tz_localize(w.index.tz)).total_seconds()).to_numpy()
+    t_soil = 10 + 5 * np.sin(2 * np.pi * (sec_of_year + 0.625 * 3600 * 24 * 365) / (3600 * 24 * 365))
+    d = np.zeros((len(w), 10))
+    d[:, 0] = np.clip(w["radiation"].to_numpy(float), 0, None)
+    d[:, 1] = t_out
+    d[:, 2] = np.clip(w["rh_out"].to_numpy(float), 0, 100) / 100 * _sat_vp(t_out)
+    d[:, 3] = _ppm_to_mg(t_out, co2_out)
+    d[:, 4] = wind
+    d[:, 5] = t_sky
+    d[:, 6] = t_soil
+    return d
+
+
+def control_inputs(ctx: Context, p: np.ndarray) -> pd.DataFrame:
+    """Logged actions mapped to GreenLight controls on the 5-min weather grid (see module doc).
+
+    Returns columns ``co2, thscr, vent, lamp, blscr`` in [0, 1] and the boiler targets
+    ``t_pipe_target`` / ``t_heat_target`` (°C, NaN where not logged)."""
+    grid = pd.DatetimeIndex(ctx.weather["time"])
+    a = ctx.actions.set_index("time").sort_index()
+    a = a.reindex(grid, method="ffill").bfill()
+    ind = ctx.indoor.set_index("time").sort_index().reindex(grid, method="ffill").bfill()
+    out = pd.DataFrame(index=grid)
+    vents = [c for c in ("vent_lee", "vent_wind") if c in a and a[c].notna().any()]
+    out["vent"] = (a[vents].mean(axis=1) / 100 if vents else 0.0)
+    for src, dst in (("scr_energy", "thscr"), ("scr_blackout", "blscr"), ("lamp", "lamp")):
+        out[dst] = a[src] / 100 if src in a and a[src].notna().any() else 0.0
+    cap = p[109] / p[46] * 3600 * 1e-6  # kg m-2 h-1 at full valve
+    if "co2_dos" in a and a["co2_dos"].notna().any():
+        out["co2"] = a["co2_dos"] / cap
+    elif "co2_sp" in a and a["co2_sp"].notna().any():
+        day = ctx.weather.set_index("time")["radiation"].reindex(grid).fillna(0) > 50
+        out["co2"] = ((a["co2_sp"] - ind["co2_air"]) / 100.0).where(day, 0.0)
+    else:
+        out["co2"] = 0.0
+    out = out.fillna(0.0).clip(0.0, 1.0)
+    out["t_pipe_target"] = a["t_pipe"] if "t_pipe" in a else np.nan
+    out["t_heat_target"] = a["t_heat_sp"] if "t_heat_sp" in a else np.nan
+    return out
+
+
+@lru_cache(maxsize=4)
+def _step_function(dt: float = STEP_S):
+    """CasADi step G(x, u5, targets, d, p) -> x_next with the boiler tracking rule inside."""
+    import casadi as ca
+    from gl_gym.models.GreenLight.utils import define_model
+
+    F = define_model(nx=28, nu=6, nd=10, n_params=208, dt=dt)
+    x = ca.SX.sym("x", 28)
+    uo = ca.SX.sym("uo", 5)      # co2, thscr, vent, lamp, blscr
+    tg = ca.SX.sym("tg", 3)      # pipe target, heat-setpoint target, use_pipe flag
+    d = ca.SX.sym("d", 10)
+    p = ca.SX.sym("p", 208)
+    boil_pipe = PIPE_GAIN * (tg[0] - x[9])
+    boil_air = HEAT_SP_GAIN * (tg[1] - x[2])
+    boil = ca.fmin(1, ca.fmax(0, ca.if_else(tg[2] > 0.5, boil_pipe, boil_air)))
+    u = ca.vertcat(boil, uo)
+    xn = F(x0=x, u=u, p=ca.vertcat(d, p))["xf"]
+    return ca.Function("G", [x, uo, tg, d, p], [xn, boil])
+
+
+@dataclass
+class ReplayResult:
+    """Simulated indoor climate of one context under one parameter vector."""
+
+    context: str
+    ok: bool
+    error: str = ""
+    states: pd.DataFrame | None = None      # 5-min: t_air, rh_air, co2_air, vp_air, t_pipe, u_boil
+    hourly: pd.DataFrame | None = None
+    meta: dict = field(default_factory=dict)
+
+
+def initial_state(ctx: Context, d0: np.ndarray) -> np.ndarray:
+    """GreenLight's initial state with air T, RH, CO2 and pipe temperature from the logs."""
+    from gl_gym.environments.utils import init_state
+
+    x = np.asarray(init_state(d0), dtype=float)
+    first = ctx.indoor.dropna(subset=["t_air", "rh_air", "co2_air"])
+    if first.empty:
+        raise DataError(ctx.id, "indoor log has no complete row to start from")
+    r = first.iloc[0]
+    t = float(r["t_air"])
+    x[[2, 3, 5, 7, 8, 17, 18, 19, 20]] = t
+    x[4] = x[21] = t + 1.0
+    x[10] = t
+    x[15] = x[16] = float(r["rh_air"]) / 100 * _sat_vp(t)
+    x[0] = x[1] = _ppm_to_mg(t, float(r["co2_air"]))
+    pipe = ctx.actions["t_pipe"].dropna() if "t_pipe" in ctx.actions else pd.Series(dtype=float)
+    x[9] = float(pipe.iloc[0]) if len(pipe) else t
+    return x
+
+
+def replay(ctx: Context, overrides: Mapping | None = None) -> ReplayResult:
+    """Integrate the context's window open loop in one CasADi call; never raises for solver
+    trouble (returns ``ok=False`` with the reason)."""
+    p = parameter_vector(overrides)
+    try:
+        d = weather_matrix(ctx)
+        u = control_inputs(ctx, p)
+        x0 = initial_state(ctx, d[0])
+    except DataError as exc:
+        return ReplayResult(ctx.id, False, f"input: {exc}")
+    n = len(d)
+    use_pipe = u["t_pipe_target"].notna().any()
+    if not use_pipe and not u["t_heat_target"].notna().any():
+        targets = np.zeros((3, n))
+        targets[1] = -100.0  # no heating information: boiler stays off
+    else:
+        targets = np.vstack([u["t_pipe_target"].ffill().bfill().fillna(0).to_numpy(),
+                             u["t_heat_target"].ffill().bfill().fillna(0).to_numpy(),
+                             np.full(n, 1.0 if use_pipe else 0.0)])
+    G = _step_function()
+    try:
+        acc = G.mapaccum(n)
+        X, B = acc(x0, u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy().T, targets,
+                   d.T, np.tile(p[:, None], (1, n)))
+        X, B = np.asarray(X), np.asarray(B).ravel()
+    except RuntimeError as exc:
+        return ReplayResult(ctx.id, False, f"solver: {str(exc).splitlines()[0][:200]}")
+    t_air = X[2]
+    if not np.isfinite(X).all() or np.abs(t_air).max() > 80:
+        return ReplayResult(ctx.id, False, "blow-up: non-finite or |T_air| > 80 °C")
+    states = pd.DataFrame({"time": ctx.weather["time"].to_numpy() + pd.Timedelta(seconds=STEP_S),
+                           "t_air": t_air,
+                           "rh_air": np.clip(100 * X[15] / _sat_vp(t_air), 0, 100),
+                           "co2_air": X[0] * 8.3144598 * (t_air + 273.15) / (101325 * 44.01e-3),
+                           "vp_air": X[15], "t_pipe": X[9], "u_boil": B})
+    hourly = (states.set_index("time").resample("1h", label="left", closed="left").mean()
+              .reindex(pd.DatetimeIndex(ctx.indoor["time"])).reset_index()
+              .rename(columns={"index": "time"}))
+    return ReplayResult(ctx.id, True, states=states, hourly=hourly,
+                        meta={"boiler_mode": "pipe tracking" if use_pipe else "heating setpoint"})
+
+
+def rmse(sim, obs) -> float:
+    sim, obs = np.asarray(sim, float), np.asarray(obs, float)
+    m = np.isfinite(sim) & np.isfinite(obs)
+    return float(np.sqrt(np.mean((sim[m] - obs[m]) ** 2))) if m.any() else float("nan")
+
+
+def objective(res: ReplayResult, ctx: Context, half: str = "validation") -> dict:
+    """J = RMSE(T)/5 + RMSE(RH)/20 + RMSE(CO2)/500 over the valid hourly rows of ``half``, and
+    the pipe-temperature RMSE of the replay itself."""
+    if not res.ok:
+        return {"J": float("nan"), "rmse_t": float("nan"), "rmse_rh": float("nan"),
+                "rmse_co2": float("nan"), "rmse_pipe": float("nan"), "error": res.error}
+    h = res.hourly.assign(valid=ctx.actions["valid"].to_numpy())
+    obs = ctx.indoor
+    pick = (h["time"] >= ctx.split_time) if half == "validation" else (h["time"] < ctx.split_time)
+    pick &= h["valid"].astype(bool)
+    out = {"rmse_t": rmse(h.loc[pick, "t_air"], obs.loc[pick, "t_air"]),
+           "rmse_rh": rmse(h.loc[pick, "rh_air"], obs.loc[pick, "rh_air"]),
+           "rmse_co2": rmse(h.loc[pick, "co2_air"], obs.loc[pick, "co2_air"]),
+           "rmse_pipe": rmse(h.loc[pick, "t_pipe"], ctx.actions.loc[pick, "t_pipe"])
+           if "t_pipe" in ctx.actions else float("nan"), "error": ""}
+    out["J"] = out["rmse_t"] / 5 + out["rmse_rh"] / 20 + out["rmse_co2"] / 500
+    return out

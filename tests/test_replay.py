@@ -1,0 +1,100 @@
+"""Replay engine: derived parameters, actuator mapping, agreement with the step loop, J."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from glaudit import replay as R
+from glaudit.data import contract
+from glaudit.errors import ConfigError
+
+
+def test_defaults_are_gl_gym_defaults():
+    p = R.parameter_vector()
+    d = R.default_parameters()
+    assert np.allclose(p, d, rtol=1e-6)
+    assert p[108] == pytest.approx(130 * 144) and p[109] == pytest.approx(5 * 144)
+
+
+def test_derived_parameters_follow_base_parameters():
+    p = R.parameter_vector({"hAir": 3.0, "hGh": 5.0, "aFlr": 20.0})
+    assert p[112] == pytest.approx(3.0 * p[111] * p[23])
+    assert p[120] == pytest.approx(2.0 * p[111] * p[23])
+    assert (p[122], p[123]) == (3.0, 2.0)
+    assert p[108] == pytest.approx(130 * 20) and p[109] == pytest.approx(100)
+    q = R.parameter_vector({46: 20.0, 108: 4403.9})  # explicit capacity wins
+    assert q[108] == pytest.approx(4403.9) and q[109] == pytest.approx(100)
+    with pytest.raises(ConfigError, match="unknown GreenLight parameter"):
+        R.parameter_vector({"hRoof": 1})
+
+
+def _ctx(hours=6, **actions):
+    t = pd.date_range("2020-01-10", periods=hours, freq="1h", tz="UTC+01:00")
+    w = pd.date_range(t[0], periods=hours * 12, freq="5min")
+    weather = pd.DataFrame({"time": w, "radiation": np.where(w.hour.isin(range(10, 14)), 200.0, 0.0),
+                            "t_out": 5.0, "rh_out": 85.0, "wind_speed": 3.0, "pyrgeo": -60.0})
+    base = {"vent_lee": 20.0, "vent_wind": 40.0, "scr_energy": 100.0, "scr_blackout": 0.0,
+            "lamp": 100.0, "co2_dos": 0.0, "co2_sp": np.nan, "t_pipe": 45.0, "t_heat_sp": 18.0}
+    base.update(actions)
+    acts = pd.DataFrame({"time": t, **{k: float(v) for k, v in base.items()}, "valid": True})
+    indoor = pd.DataFrame({"time": t, "t_air": 19.0, "rh_air": 80.0, "co2_air": 500.0})
+    return contract.Context("test/x/d001/impute", "tomato", weather, acts, indoor,
+                            {"split_time": str(t[hours // 2])})
+
+
+def test_actuator_mapping_on_crafted_logs():
+    p = R.parameter_vector()
+    u = R.control_inputs(_ctx(), p)
+    assert np.allclose(u["vent"], 0.30) and np.allclose(u["thscr"], 1.0)
+    assert np.allclose(u["lamp"], 1.0) and np.allclose(u["blscr"], 0.0)
+    cap = p[109] / p[46] * 3600 * 1e-6
+    u = R.control_inputs(_ctx(co2_dos=cap / 2), p)
+    assert np.allclose(u["co2"], 0.5)
+    u = R.control_inputs(_ctx(co2_dos=np.nan, co2_sp=550.0), p)  # setpoint proxy, day only
+    day = _ctx().weather["radiation"].to_numpy() > 50
+    assert np.allclose(u["co2"][day], 0.5) and np.allclose(u["co2"][~day], 0.0)
+    assert np.allclose(u["t_pipe_target"], 45.0)
+
+
+def test_replay_matches_a_plain_step_loop():
+    """mapaccum over the step function equals calling the integrator step by step."""
+    import casadi as ca
+    from gl_gym.models.GreenLight.utils import define_model
+
+    ctx = _ctx(hours=3)
+    res = R.replay(ctx)
+    assert res.ok, res.error
+    p = R.parameter_vector()
+    d = R.weather_matrix(ctx)
+    u = R.control_inputs(ctx, p)
+    x = R.initial_state(ctx, d[0])
+    F = define_model(nx=28, nu=6, nd=10, n_params=208, dt=R.STEP_S)
+    for k in range(len(d)):
+        boil = min(1.0, max(0.0, R.PIPE_GAIN * (45.0 - x[9])))
+        uk = np.r_[boil, u.iloc[k][["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy(float)]
+        x = F(x0=ca.DM(x), u=ca.DM(uk), p=ca.DM(np.r_[d[k], p]))["xf"].full().ravel()
+    assert res.states["t_air"].iloc[-1] == pytest.approx(x[2], abs=1e-6)
+    assert res.states["t_pipe"].iloc[-1] == pytest.approx(x[9], abs=1e-6)
+
+
+def test_objective_on_known_residuals():
+    ctx = _ctx(hours=4)
+    hourly = pd.DataFrame({"time": ctx.indoor["time"], "t_air": 19.0 + 1.0, "rh_air": 80.0 - 4.0,
+                           "co2_air": 500.0 + 50.0, "t_pipe": 45.0 + 2.0})
+    res = R.ReplayResult(ctx.id, True, hourly=hourly)
+    j = R.objective(res, ctx)
+    assert (j["rmse_t"], j["rmse_rh"], j["rmse_co2"], j["rmse_pipe"]) == pytest.approx((1, 4, 50, 2))
+    assert j["J"] == pytest.approx(1 / 5 + 4 / 20 + 50 / 500)
+
+
+def test_failing_candidate_is_recorded_not_raised():
+    res = R.replay(_ctx(hours=2), {"hAir": -5.0, "hGh": -1.0})
+    assert not res.ok and res.error
+    assert np.isnan(R.objective(res, _ctx(hours=2))["J"])
+
+
+def test_real_context_replays(store):
+    ctx = contract.load_context(store, "agc2/Reference/d001/impute")
+    res = R.replay(ctx)
+    assert res.ok and len(res.states) == 72 * 12 and res.meta["boiler_mode"] == "pipe tracking"
+    j = R.objective(res, ctx)
+    assert 0 < j["rmse_t"] < 10 and 0 < j["rmse_pipe"] < 30
