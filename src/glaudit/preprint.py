@@ -37,3 +37,10 @@ S4 = {  # (configuration, weight): reward mean, sd, proxy mean, sd
     ("Component reward", 1.0): (0.5628, 0.0084, -0.6094, 0.0739),
     ("Component reward", 1.5): (0.5654, 0.0033, -0.5646, 0.1798),
 }
+CALIBRATION_SELECTED = {46: 14.982, 47: 72.632, 48: 3.000, 49: 5.211, 50: 4.675, 56: 1.101,
+                        59: 0.110, 60: 2.37e-4, 61: 0.0185, 108: 4403.9, 109: 20.0, 172: 300.0}
+CALIBRATION_GATES_MEAN = {"delta_J": 1.376, "delta_T_rmse": 0.184, "delta_RH_rmse": 4.274,
+                          "delta_CO2_rmse": 562.529}
+CALIBRATION_CONTEXTS = ("AICU", "Automatoes", "Digilog", "Reference")  # AGC2 teams selected
+WASSERSTEIN = {"timestep": (0.01677, 0.01389), "daily_sum": (1.19748, 0.97708),
+               "rows_improved": (62, 112)}

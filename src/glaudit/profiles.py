@@ -50,6 +50,9 @@ PROFILES: dict[str, Profile] = {
                             "pairs_of": ["temperature_comfort", "temperature_direction"]},
             "07_actuation_sweep": {**_SMOKE_PPO, "total_steps": 192,
                                    "proxy_weights": [0.0, 1.0]},
+            "06_calibration": {"contexts": ["agc2/Reference/d001/impute",
+                                            "agc4/Trigger/d001/exclude"],
+                               "n_candidates": 3, "search_seed": 41, "n_jobs": 2},
         },
     ),
     "paper": Profile(
@@ -67,6 +70,8 @@ PROFILES: dict[str, Profile] = {
             "04_ablation": {**_PAPER_PPO, "total_steps": 100_000, "pairs_of": None},
             "07_actuation_sweep": {**_PAPER_PPO, "total_steps": 100_000,
                                    "proxy_weights": [0.0, 0.3, 0.5, 0.7, 1.0, 1.5]},
+            "06_calibration": {"contexts": "all", "n_candidates": 24, "search_seed": 41,
+                               "n_jobs": 2},
         },
     ),
 }

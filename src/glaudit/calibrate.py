@@ -1,0 +1,176 @@
+"""Calibration-first branch: one shared GreenLight parameter candidate for all contexts.
+
+Local random search (preprint Methods): 24 candidates drawn with seed 41 around a warm start
+inside the bounds of ``tab:calibration_params``; each candidate is replayed on every context;
+the selected candidate minimises the mean *scoring-half* objective J among candidates that pass
+the guard — on no context may the *validation-half* temperature RMSE exceed default
+GreenLight's by more than 1 °C. Candidates are evaluated in parallel through joblib; a candidate
+or context that fails in the solver is recorded with its error and never stops the search.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from glaudit import replay as R
+from glaudit.data.contract import Context
+
+#: Search bounds of ``tab:calibration_params`` (index: (low, high)).
+BOUNDS = {46: (12.5, 30.0), 47: (25.0, 90.0), 48: (3.0, 7.0), 49: (4.0, 9.0), 50: (1.5, 8.0),
+          56: (0.2, 2.5), 59: (0.05, 0.80), 60: (1e-5, 1e-3), 61: (0.005, 0.120),
+          108: (1000.0, 60000.0), 109: (20.0, 3000.0), 172: (50.0, 300.0)}
+LOG_SCALED = {60, 108, 109}  # bounds spanning orders of magnitude: perturbed in log space
+ROLES = {46: "floor area", 47: "cover area", 48: "main compartment height",
+         49: "mean greenhouse height", 50: "cover-air heat exchange", 56: "ventilation opening height",
+         59: "ventilation discharge coefficient", 60: "leakage coefficient", 61: "wind shelter factor",
+         108: "boiler capacity", 109: "external CO2 capacity", 172: "lamp capacity"}
+UNITS = {46: "m2", 47: "m2", 48: "m", 49: "m", 50: "W m-2 K-1", 56: "m", 59: "-",
+         60: "m3 s-1 m-2 Pa-1", 61: "-", 108: "W", 109: "mg s-1", 172: "W m-2"}
+GUARD_T = 1.0  # °C
+
+
+@dataclass(frozen=True)
+class SearchSpec:
+    n_candidates: int = 24
+    seed: int = 41
+    step: float = 0.15          # perturbation sd as a fraction of the (log-)range
+    warm_start: tuple = ()      # ((index, value), ...); default: GreenLight clipped to bounds
+
+
+def warm_start_default() -> dict:
+    """Default GreenLight values clipped into the search bounds (aFlr 144 → 30, ...)."""
+    p = R.parameter_vector()
+    return {i: float(np.clip(p[i], lo, hi)) for i, (lo, hi) in BOUNDS.items()}
+
+
+def candidates(spec: SearchSpec = SearchSpec()) -> list[dict]:
+    """Candidate 0 is the warm start; the rest are seeded local perturbations within bounds."""
+    warm = dict(spec.warm_start) or warm_start_default()
+    rng = np.random.default_rng(spec.seed)
+    out = [dict(warm)]
+    for _ in range(spec.n_candidates - 1):
+        c = {}
+        for i, (lo, hi) in BOUNDS.items():
+            if i in LOG_SCALED:
+                z = np.log(warm[i]) + rng.normal(0, spec.step) * (np.log(hi) - np.log(lo))
+                c[i] = float(np.clip(np.exp(z), lo, hi))
+            else:
+                c[i] = float(np.clip(warm[i] + rng.normal(0, spec.step) * (hi - lo), lo, hi))
+        out.append(c)
+    return out
+
+
+def evaluate(overrides: dict | None, contexts: list[Context]) -> pd.DataFrame:
+    """Scoring- and validation-half objectives of one parameter vector on every context."""
+    rows = []
+    for ctx in contexts:
+        res = R.replay(ctx, overrides)
+        row = {"context": ctx.id, "ok": res.ok, "error": res.error}
+        for half in ("scoring", "validation"):
+            o = R.objective(res, ctx, half)
+            row.update({f"{half}_{k}": v for k, v in o.items() if k != "error"})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+@dataclass
+class SearchResult:
+    default: pd.DataFrame
+    evaluations: pd.DataFrame          # one row per (candidate, context)
+    summary: pd.DataFrame              # one row per candidate
+    selected: int
+    candidates: list[dict] = field(default_factory=list)
+    gate_passed: bool = True  # False: no candidate passed the guard; the best one is reported
+
+    @property
+    def selected_values(self) -> dict:
+        return self.candidates[self.selected]
+
+
+def search(contexts: list[Context], spec: SearchSpec = SearchSpec(), n_jobs: int = 2) -> SearchResult:
+    """Run the shared-candidate search (see module docstring)."""
+    from joblib import Parallel, delayed
+
+    cands = candidates(spec)
+    jobs = [delayed(evaluate)(None, contexts)] + [delayed(evaluate)(c, contexts) for c in cands]
+    frames = Parallel(n_jobs=n_jobs)(jobs)
+    default, evals = frames[0], []
+    for k, f in enumerate(frames[1:]):
+        evals.append(f.assign(candidate=k))
+    ev = pd.concat(evals, ignore_index=True)
+    base_t = default.set_index("context")["validation_rmse_t"]
+    ev["guard_ok"] = ev["ok"] & (ev["validation_rmse_t"] - ev["context"].map(base_t) <= GUARD_T)
+    summ = ev.groupby("candidate").agg(scoring_J=("scoring_J", "mean"),
+                                       validation_J=("validation_J", "mean"),
+                                       failures=("ok", lambda s: int((~s).sum())),
+                                       guard_pass=("guard_ok", "all")).reset_index()
+    ok = summ[summ.guard_pass & (summ.failures == 0)]
+    pool = ok if len(ok) else summ
+    selected = int(pool.sort_values("scoring_J").iloc[0]["candidate"])
+    return SearchResult(default, ev, summ, selected, cands, gate_passed=bool(len(ok)))
+
+
+def gate_summary(res: SearchResult) -> pd.DataFrame:
+    """``S7``: the quality gate, criterion by criterion."""
+    g = gates_table(res).iloc[:-1]
+    return pd.DataFrame([
+        {"criterion": "candidates evaluated", "value": len(res.summary)},
+        {"criterion": "candidates passing the 1 °C temperature guard on every context",
+         "value": int(res.summary.guard_pass.sum())},
+        {"criterion": "solver failures (candidate x context)",
+         "value": int((~res.evaluations.ok).sum())},
+        {"criterion": "selected candidate", "value": res.selected},
+        {"criterion": "selected candidate passes the gate", "value": res.gate_passed},
+        {"criterion": "contexts with lower validation J", "value": f"{int((g.delta_J > 0).sum())}/{len(g)}"},
+        {"criterion": "mean validation delta J (positive = better)", "value": round(float(g.delta_J.mean()), 4)},
+    ])
+
+
+def gates_table(res: SearchResult) -> pd.DataFrame:
+    """``tab:calibration_first_gates``: per context the improvement over default (positive =
+    candidate closer to the logs) on the validation half, and the guard; plus a mean row."""
+    d = res.default.set_index("context")
+    c = res.evaluations[res.evaluations.candidate == res.selected].set_index("context")
+    t = pd.DataFrame({"delta_J": d["validation_J"] - c["validation_J"],
+                      "delta_T_rmse": d["validation_rmse_t"] - c["validation_rmse_t"],
+                      "delta_RH_rmse": d["validation_rmse_rh"] - c["validation_rmse_rh"],
+                      "delta_CO2_rmse": d["validation_rmse_co2"] - c["validation_rmse_co2"],
+                      "default_T_rmse": d["validation_rmse_t"],
+                      "candidate_T_rmse": c["validation_rmse_t"],
+                      "default_pipe_rmse": d["validation_rmse_pipe"],
+                      "guard": np.where(c["guard_ok"], "pass", "fail")}).reset_index()
+    parts = t["context"].str.split("/", expand=True)
+    t.insert(1, "source", parts[0])
+    t.insert(2, "team", parts[1])
+    t.insert(3, "start_day", parts[2].str[1:].astype(int))
+    t.insert(4, "policy", parts[3])
+    mean = t.select_dtypes("number").mean()
+    mean_row = {"context": "Mean", "source": "", "team": "", "policy": "",
+                **mean.to_dict(), "guard": "pass" if (t.guard == "pass").all() else "fail"}
+    mean_row["start_day"] = np.nan
+    return pd.concat([t, pd.DataFrame([mean_row])], ignore_index=True)
+
+
+def params_table(res: SearchResult, preprint_selected: dict) -> pd.DataFrame:
+    """``tab:calibration_params`` with our selected values beside the preprint's."""
+    sel = res.selected_values
+    warm = res.candidates[0]
+    return pd.DataFrame([{"index": i, "parameter": R.PARAMETERS[i], "role": ROLES[i],
+                          "low": lo, "high": hi, "warm_start": warm[i], "selected": sel[i],
+                          "preprint_selected": preprint_selected.get(i), "unit": UNITS[i]}
+                         for i, (lo, hi) in BOUNDS.items()])
+
+
+def near_bounds(values: dict, tol: float = 0.05) -> pd.DataFrame:
+    """``S14``: selected values within ``tol`` of the (log-)range from a bound."""
+    rows = []
+    for i, v in values.items():
+        lo, hi = BOUNDS[i]
+        f = (np.log(v) - np.log(lo)) / (np.log(hi) - np.log(lo)) if i in LOG_SCALED else \
+            (v - lo) / (hi - lo)
+        where = "lower" if f <= tol else ("upper" if f >= 1 - tol else "")
+        rows.append({"index": i, "parameter": R.PARAMETERS[i], "value": v,
+                     "position_in_range": f, "at_or_near_bound": where or "-"})
+    return pd.DataFrame(rows)
