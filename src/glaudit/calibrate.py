@@ -75,6 +75,14 @@ def evaluate(overrides: dict | None, contexts: list[Context]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def guard(default: pd.DataFrame, evaluations: pd.DataFrame) -> pd.Series:
+    """Per (candidate, context) row: the replay ran and its validation temperature RMSE is at
+    most :data:`GUARD_T` °C worse than default GreenLight's on that context."""
+    base_t = default.set_index("context")["validation_rmse_t"]
+    worse = evaluations["validation_rmse_t"] - evaluations["context"].map(base_t)
+    return evaluations["ok"].astype(bool) & (worse <= GUARD_T)
+
+
 @dataclass
 class SearchResult:
     default: pd.DataFrame
@@ -100,8 +108,7 @@ def search(contexts: list[Context], spec: SearchSpec = SearchSpec(), n_jobs: int
     for k, f in enumerate(frames[1:]):
         evals.append(f.assign(candidate=k))
     ev = pd.concat(evals, ignore_index=True)
-    base_t = default.set_index("context")["validation_rmse_t"]
-    ev["guard_ok"] = ev["ok"] & (ev["validation_rmse_t"] - ev["context"].map(base_t) <= GUARD_T)
+    ev["guard_ok"] = guard(default, ev)
     summ = ev.groupby("candidate").agg(scoring_J=("scoring_J", "mean"),
                                        validation_J=("validation_J", "mean"),
                                        failures=("ok", lambda s: int((~s).sum())),
@@ -174,3 +181,34 @@ def near_bounds(values: dict, tol: float = 0.05) -> pd.DataFrame:
         rows.append({"index": i, "parameter": R.PARAMETERS[i], "value": v,
                      "position_in_range": f, "at_or_near_bound": where or "-"})
     return pd.DataFrame(rows)
+
+
+def search_key(ids: list[str], spec: SearchSpec) -> str:
+    import hashlib
+    import json
+    from dataclasses import asdict
+
+    blob = json.dumps({"contexts": list(ids), "spec": asdict(spec), "schema": 1}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def cached_search(store, ids: list[str], spec: SearchSpec = SearchSpec(), *, cache=None,
+                  n_jobs: int = 2) -> SearchResult:
+    """:func:`search` over the contexts named by ``ids``, cached by (ids, spec) under
+    ``<run cache>/calibration/<hash>.pkl`` so notebooks 05, 06 and 10 share one search."""
+    import pickle
+    from pathlib import Path
+
+    from glaudit.data.contract import load_context
+    from glaudit.paths import run_cache_dir
+
+    folder = Path(cache or run_cache_dir()) / "calibration"
+    target = folder / f"{search_key(ids, spec)}.pkl"
+    if target.is_file():
+        return pickle.loads(target.read_bytes())
+    res = search([load_context(store, i) for i in ids], spec, n_jobs=n_jobs)
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_suffix(".part")
+    tmp.write_bytes(pickle.dumps(res))
+    tmp.replace(target)
+    return res

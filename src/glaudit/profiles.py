@@ -34,6 +34,10 @@ _PAPER_PPO = {"season_days": 60, "start_days": [120, 180, 240], "growth_year": 2
               "n_steps": 2048, "batch_size": 64, "n_epochs": 10, "checkpoint_every": 50_000,
               "seeds": [42, 123, 456], "n_jobs": 2}
 
+_SMOKE_CAL = {"contexts": ["agc2/Reference/d001/impute", "agc4/Trigger/d001/exclude"],
+              "n_candidates": 3, "search_seed": 41, "n_jobs": 2}
+_PAPER_CAL = {"contexts": "all", "n_candidates": 24, "search_seed": 41, "n_jobs": 2}
+
 PROFILES: dict[str, Profile] = {
     "smoke": Profile(
         name="smoke",
@@ -50,9 +54,8 @@ PROFILES: dict[str, Profile] = {
                             "pairs_of": ["temperature_comfort", "temperature_direction"]},
             "07_actuation_sweep": {**_SMOKE_PPO, "total_steps": 192,
                                    "proxy_weights": [0.0, 1.0]},
-            "06_calibration": {"contexts": ["agc2/Reference/d001/impute",
-                                            "agc4/Trigger/d001/exclude"],
-                               "n_candidates": 3, "search_seed": 41, "n_jobs": 2},
+            "05_comparability": _SMOKE_CAL,
+            "06_calibration": _SMOKE_CAL,
         },
     ),
     "paper": Profile(
@@ -70,8 +73,8 @@ PROFILES: dict[str, Profile] = {
             "04_ablation": {**_PAPER_PPO, "total_steps": 100_000, "pairs_of": None},
             "07_actuation_sweep": {**_PAPER_PPO, "total_steps": 100_000,
                                    "proxy_weights": [0.0, 0.3, 0.5, 0.7, 1.0, 1.5]},
-            "06_calibration": {"contexts": "all", "n_candidates": 24, "search_seed": 41,
-                               "n_jobs": 2},
+            "05_comparability": _PAPER_CAL,
+            "06_calibration": _PAPER_CAL,
         },
     ),
 }

@@ -1,0 +1,109 @@
+"""Component comparability: the seven components on default GreenLight, the calibrated
+candidate and the real logs, at matched scales.
+
+All three sides of a context are scored with :func:`glaudit.components.score_frame` on hourly
+rows of the whole window: the same logged weather, the same logged controls mapped to GreenLight
+(`replay.control_inputs`, hourly means), and each side's own indoor states. The boiler control,
+which no AGC log records, is the same heating proxy on every side: clip((T_pipe − T_air) /
+30 °C, 0, 1), from the side's own pipe and air temperatures.
+
+Scales: *timestep* — the distribution of hourly scores; *daily sum* — the distribution of
+per-day sums of hourly scores. Distances are Wasserstein-1 (``scipy.stats``) between the log
+and each simulator side. ``aggregation_artifact`` shows what matching corrects: simulator
+scores summed per day at the simulator's 15-min resolution (96 values) against the one daily
+AGC-log proxy per day (:func:`components.score_daily`).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy.stats import wasserstein_distance
+
+from glaudit import components as C
+from glaudit import replay as R
+from glaudit.data.contract import Context
+
+PIPE_SPAN = 30.0  # °C of pipe excess for a fully open boiler valve (heating proxy)
+CROP_FOR_SCORING = {"lettuce": "tomato"}  # no lettuce setpoints in Table S1a: tomato's are used
+
+
+def _crop(ctx: Context) -> str:
+    return CROP_FOR_SCORING.get(ctx.crop, ctx.crop)
+
+
+def side_frame(ctx: Context, states: pd.DataFrame, t_pipe: pd.Series) -> pd.DataFrame:
+    """Hourly component inputs of one side: its states, the logged weather and controls."""
+    p = R.parameter_vector()
+    u = R.control_inputs(ctx, p)
+    u["radiation"] = ctx.weather.set_index("time")["radiation"].reindex(u.index).to_numpy()
+    u["t_out"] = ctx.weather.set_index("time")["t_out"].reindex(u.index).to_numpy()
+    h = u.resample("1h", label="left", closed="left").mean().reindex(
+        pd.DatetimeIndex(ctx.indoor["time"]))
+    f = pd.DataFrame({"time": ctx.indoor["time"].to_numpy(),
+                      "t_air": states["t_air"].to_numpy(), "rh_air": states["rh_air"].to_numpy(),
+                      "co2_air": states["co2_air"].to_numpy(),
+                      "radiation": h["radiation"].to_numpy(), "t_out": h["t_out"].to_numpy(),
+                      "co2": h["co2"].to_numpy(), "thscr": h["thscr"].to_numpy(),
+                      "vent": h["vent"].to_numpy(), "lamp": h["lamp"].to_numpy(),
+                      "blscr": h["blscr"].to_numpy()})
+    f["boil"] = np.clip((np.asarray(t_pipe, float) - f["t_air"]) / PIPE_SPAN, 0, 1)
+    return f.dropna()
+
+
+def scores(ctx: Context, candidate: dict | None) -> dict[str, pd.DataFrame]:
+    """Hourly component scores of the log, default and candidate sides (``time`` + names)."""
+    out = {}
+    log_pipe = ctx.actions["t_pipe"] if "t_pipe" in ctx.actions else ctx.indoor["t_air"]
+    sides = {"log": (ctx.indoor, log_pipe)}
+    for name, ov in (("default", None), ("candidate", candidate)):
+        res = R.replay(ctx, ov)
+        if not res.ok:
+            continue
+        sides[name] = (res.hourly, res.hourly["t_pipe"])
+    for name, (states, pipe) in sides.items():
+        f = side_frame(ctx, states.reset_index(drop=True), pd.Series(np.asarray(pipe, float)))
+        s = C.score_frame(f, _crop(ctx))
+        s.insert(0, "time", f["time"].to_numpy())
+        out[name] = s
+    return out
+
+
+def distances(ctx: Context, candidate: dict | None) -> pd.DataFrame:
+    """W1 per (component, scale) between the log and each simulator side of one context."""
+    sc = scores(ctx, candidate)
+    rows = []
+    if "default" not in sc or "candidate" not in sc:
+        return pd.DataFrame(rows)
+    day = {k: v.assign(date=v["time"].dt.floor("D")).groupby("date")[list(C.NAMES)].sum()
+           for k, v in sc.items()}
+    for comp in C.NAMES:
+        for scale, data in (("timestep", sc), ("daily_sum", day)):
+            w = {k: wasserstein_distance(data["log"][comp], data[k][comp])
+                 for k in ("default", "candidate")}
+            rows.append({"context": ctx.id, "component": comp, "scale": scale,
+                         "w1_default": w["default"], "w1_candidate": w["candidate"],
+                         "improved": w["candidate"] < w["default"]})
+    return pd.DataFrame(rows)
+
+
+def aggregation_artifact(ctx: Context, daily_log: pd.DataFrame) -> pd.DataFrame:
+    """Per day of the window: simulator scores summed over 96 quarter-hours (hourly scores × 4,
+    as a 15-min simulator would sum them), the matched daily mean, and the AGC-log daily proxy."""
+    sc = scores(ctx, None)
+    if "default" not in sc:
+        return pd.DataFrame()
+    d = sc["default"].assign(date=sc["default"]["time"].dt.tz_localize(None).dt.normalize())
+    summed = d.groupby("date")[list(C.NAMES)].sum() * 4
+    matched = d.groupby("date")[list(C.NAMES)].mean()
+    dl = daily_log.set_index("date")
+    proxy = C.score_daily(dl, _crop(ctx)).set_index(dl.index)
+    rows = []
+    for date in summed.index:
+        if date not in proxy.index:
+            continue
+        for comp in C.NAMES:
+            rows.append({"context": ctx.id, "date": date, "component": comp,
+                         "sim_summed_96": summed.loc[date, comp],
+                         "sim_daily_mean": matched.loc[date, comp],
+                         "log_daily_proxy": proxy.loc[date, comp]})
+    return pd.DataFrame(rows)
