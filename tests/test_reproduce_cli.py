@@ -37,7 +37,9 @@ def test_smoke_profile_runs_every_notebook_and_writes_manifests(mirror, tmp_path
     ids = {e["id"] for k in ("figures", "tables")
            for e in json.loads((tmp_path / "smoke" / k / "manifest.json").read_text())}
     assert {"S1a", "tab:component_reward_terms", "fig:diagnostic_workflow", "tab:500k", "figS1",
-            "fig:co2_bins", "S12", "S1", "S2", "S3", "S4"} <= ids
+            "fig:co2_bins", "S12", "S1", "S2", "S3", "S4", "S6", "figS2",
+            "tab:calibration_params", "S14", "tab:calibration_first_gates", "S7",
+            "fig:calibration_curve", "figS3", "S8", "S9"} <= ids
 
 
 def _notebook(path, code):

@@ -106,3 +106,15 @@ def test_gl_gym_reward_info_defects_are_pinned():
     assert info["temp_penalty"] > 0 and info["co2_penalty"] == 0.0
     assert info["lamp_penalty"] == 0 and info["control_penalty"] == 0
     assert e.unwrapped.reward_fn.dmfm == 0.065 and abs(e.unwrapped.p[206] - 0.0627) < 1e-4
+
+
+def test_calibrated_parameters_survive_reset_and_reach_the_reward():
+    from glaudit.replay import parameter_vector
+
+    e = sim.make_audit_env(sim.EnvSpec("scalar_tomato", 120, season_days=1,
+                                       params=((46, 15.0), (48, 3.0))))
+    for seed in (0, 1):
+        e.reset(seed=seed)
+        p = e.unwrapped.p
+        assert p[46] == 15.0 and p[112] == pytest.approx(parameter_vector({46: 15.0, 48: 3.0})[112])
+        assert e.unwrapped.reward_fn.p is p

@@ -89,3 +89,12 @@ def test_sweep_on_a_local_two_worker_dask_cluster(tmp_path):
     assert sorted(o["seed"] for o in out) == [42, 456]
     assert all((tmp_path / T.RunSpec.key(s) / "result.json").is_file()
                for s in [TINY, replace(TINY, seed=456)])
+
+
+def test_default_simulator_keys_unchanged_by_the_params_field():
+    """Adding the calibrated-simulator field must not orphan existing default-simulator runs."""
+    assert "params" not in json.dumps(TINY.key())
+    calibrated = replace(TINY, params=((46, 15.0),))
+    assert calibrated.key() != TINY.key()
+    assert T.RunSpec("scalar_tomato", 42, 500_000, start_days=(120, 180, 240), season_days=60,
+                     ppo=T.PPOSettings()).key() == "1034b429119f64c0"

@@ -18,11 +18,12 @@ BIN_LABELS = ("0-50", "50-100", "100-200", "200+")
 
 
 def base_spec(p: dict, config: str = "component_tomato", seed: int = 42,
-              total_steps: int | None = None, weights: tuple = ()) -> RunSpec:
+              total_steps: int | None = None, weights: tuple = (), params: tuple = ()) -> RunSpec:
     """A run spec from a notebook's profile parameters."""
     return RunSpec(config=config, seed=seed, total_steps=int(total_steps or p["total_steps"]),
                    start_days=tuple(p["start_days"]), growth_year=int(p["growth_year"]),
                    season_days=int(p["season_days"]), weights=tuple(weights),
+                   params=tuple(sorted((int(k), float(v)) for k, v in dict(params).items())),
                    ppo=PPOSettings(n_steps=int(p["n_steps"]), batch_size=int(p["batch_size"]),
                                    n_epochs=int(p["n_epochs"])),
                    checkpoint_every=int(p.get("checkpoint_every", 50_000)))

@@ -56,6 +56,8 @@ PROFILES: dict[str, Profile] = {
                                    "proxy_weights": [0.0, 1.0]},
             "05_comparability": _SMOKE_CAL,
             "06_calibration": _SMOKE_CAL,
+            "10_calibrated_ppo": {**_SMOKE_PPO, **_SMOKE_CAL, "total_steps": 192,
+                                  "total_steps_long": 384},
         },
     ),
     "paper": Profile(
@@ -75,6 +77,8 @@ PROFILES: dict[str, Profile] = {
                                    "proxy_weights": [0.0, 0.3, 0.5, 0.7, 1.0, 1.5]},
             "05_comparability": _PAPER_CAL,
             "06_calibration": _PAPER_CAL,
+            "10_calibrated_ppo": {**_PAPER_PPO, **_PAPER_CAL, "total_steps": 500_000,
+                                  "total_steps_long": 1_000_000},
         },
     ),
 }

@@ -174,6 +174,21 @@ class ComponentRewardWrapper(gym.Wrapper):
         return obs, r, term, trunc, info
 
 
+class ParameterOverride(gym.Wrapper):
+    """Replace GreenLight's parameter vector after every reset (gl-gym resamples it there), e.g.
+    with a calibrated candidate from :func:`glaudit.replay.parameter_vector`."""
+
+    def __init__(self, env, p: np.ndarray):
+        super().__init__(env)
+        self.p = np.asarray(p, dtype=np.float64)
+
+    def reset(self, **kw):
+        obs, info = self.env.reset(**kw)
+        self.env.unwrapped.p = self.p.copy()
+        self.env.unwrapped.reward_fn.p = self.env.unwrapped.p
+        return obs, info
+
+
 @dataclass(frozen=True)
 class EnvSpec:
     """Everything that defines an audited env (hashable, part of a run spec)."""
@@ -184,12 +199,17 @@ class EnvSpec:
     season_days: int = 60
     residual_scale: float = 0.15
     weights: tuple = field(default_factory=tuple)  # ((component, weight), ...)
+    params: tuple = field(default_factory=tuple)   # GreenLight overrides ((index, value), ...)
 
 
 def make_audit_env(spec: EnvSpec) -> gym.Env:
     """Residual-over-rule env with the component reward of a configuration, flattened obs."""
     cfg = config(spec.config)
     env = make_env(spec.start_day, spec.growth_year, spec.season_days)
+    if spec.params:
+        from glaudit.replay import parameter_vector
+
+        env = ParameterOverride(env, parameter_vector(dict(spec.params)))
     env = ResidualRuleWrapper(env, spec.residual_scale)
     env = ComponentRewardWrapper(env, cfg.crop, dict(spec.weights), cfg.reward)
     return gym.wrappers.FlattenObservation(env)

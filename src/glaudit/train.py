@@ -53,16 +53,19 @@ class RunSpec:
     season_days: int = 60
     residual_scale: float = 0.15
     weights: tuple = ()
+    params: tuple = ()          # GreenLight parameter overrides (calibrated simulator)
     ppo: PPOSettings = field(default_factory=PPOSettings)
     checkpoint_every: int = 50_000
 
     def env_spec(self, start_day: int) -> EnvSpec:
         return EnvSpec(self.config, start_day, self.growth_year, self.season_days,
-                       self.residual_scale, tuple(self.weights))
+                       self.residual_scale, tuple(self.weights), tuple(self.params))
 
     def key(self) -> str:
         d = asdict(self)
         d.pop("checkpoint_every")
+        if not d["params"]:
+            d.pop("params")  # keys of default-simulator runs stay as they were
         d["schema"] = SCHEMA
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
