@@ -13,8 +13,10 @@ def test_candidates_are_seeded_within_bounds_and_start_at_the_warm_start():
     a, b = K.candidates(), K.candidates()
     assert a == b and len(a) == 24
     assert a[0] == K.warm_start_default() and a[0][46] == 30.0  # aFlr 144 clipped to 30
+    assert a[0][108] == 130 * 30 and a[0][109] == 5 * 30      # per-m2 capacities kept
     for c in a:
         assert all(lo <= c[i] <= hi for i, (lo, hi) in K.BOUNDS.items())
+        assert c[49] >= c[48] + K.MIN_TOP_HEIGHT - 1e-12
     assert K.candidates(K.SearchSpec(seed=42))[1] != a[1]
 
 

@@ -39,10 +39,26 @@ class SearchSpec:
     warm_start: tuple = ()      # ((index, value), ...); default: GreenLight clipped to bounds
 
 
+MIN_TOP_HEIGHT = 0.2  # m: hGh must exceed hAir, or the top compartment has no volume
+
+
 def warm_start_default() -> dict:
-    """Default GreenLight values clipped into the search bounds (aFlr 144 → 30, ...)."""
+    """Default GreenLight clipped into the search bounds (aFlr 144 → 30 m², ...), with the
+    boiler and CO2 capacities rescaled to the clipped floor area so that the per-m² capacities
+    stay GreenLight's (130 W m-2, 5 mg m-2 s-1) instead of growing 4.8-fold."""
     p = R.parameter_vector()
-    return {i: float(np.clip(p[i], lo, hi)) for i, (lo, hi) in BOUNDS.items()}
+    w = {i: float(np.clip(p[i], lo, hi)) for i, (lo, hi) in BOUNDS.items()}
+    w[108] = float(np.clip(130.0 * w[46], *BOUNDS[108]))
+    w[109] = float(np.clip(5.0 * w[46], *BOUNDS[109]))
+    return w
+
+
+def feasible(c: dict) -> dict:
+    """Keep hGh >= hAir + 0.2 m (a candidate violating it is moved, not dropped)."""
+    if c[49] < c[48] + MIN_TOP_HEIGHT:
+        c[49] = float(min(BOUNDS[49][1], c[48] + MIN_TOP_HEIGHT))
+        c[48] = float(min(c[48], c[49] - MIN_TOP_HEIGHT))
+    return c
 
 
 def candidates(spec: SearchSpec = SearchSpec()) -> list[dict]:
@@ -58,7 +74,7 @@ def candidates(spec: SearchSpec = SearchSpec()) -> list[dict]:
                 c[i] = float(np.clip(np.exp(z), lo, hi))
             else:
                 c[i] = float(np.clip(warm[i] + rng.normal(0, spec.step) * (hi - lo), lo, hi))
-        out.append(c)
+        out.append(feasible(c))
     return out
 
 
@@ -78,9 +94,10 @@ def evaluate(overrides: dict | None, contexts: list[Context]) -> pd.DataFrame:
 def guard(default: pd.DataFrame, evaluations: pd.DataFrame) -> pd.Series:
     """Per (candidate, context) row: the replay ran and its validation temperature RMSE is at
     most :data:`GUARD_T` °C worse than default GreenLight's on that context."""
-    base_t = default.set_index("context")["validation_rmse_t"]
-    worse = evaluations["validation_rmse_t"] - evaluations["context"].map(base_t)
-    return evaluations["ok"].astype(bool) & (worse <= GUARD_T)
+    base_t = evaluations["context"].map(default.set_index("context")["validation_rmse_t"])
+    worse = evaluations["validation_rmse_t"] - base_t
+    # where default GreenLight itself failed there is nothing to be worse than
+    return evaluations["ok"].astype(bool) & ((worse <= GUARD_T) | base_t.isna())
 
 
 @dataclass
@@ -188,7 +205,7 @@ def search_key(ids: list[str], spec: SearchSpec) -> str:
     import json
     from dataclasses import asdict
 
-    blob = json.dumps({"contexts": list(ids), "spec": asdict(spec), "schema": 1}, sort_keys=True)
+    blob = json.dumps({"contexts": list(ids), "spec": asdict(spec), "schema": 2}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
