@@ -71,3 +71,10 @@ def test_comparability_sides_and_distances(store):
     d = M.distances(ctx, K.warm_start_default())
     assert len(d) == 14 and set(d.scale) == {"timestep", "daily_sum"}
     assert (d[["w1_default", "w1_candidate"]] >= 0).all().all()
+
+
+def test_comparability_on_a_local_time_zone_context(store):
+    """AGC3 times are Europe/Amsterdam (not a fixed offset): the daily scale must still work."""
+    ctx = contract.load_context(store, "agc3-exp1/CVA/d001/impute")
+    d = M.distances(ctx, K.warm_start_default())
+    assert len(d) == 14

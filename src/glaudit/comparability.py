@@ -39,7 +39,7 @@ def side_frame(ctx: Context, states: pd.DataFrame, t_pipe: pd.Series) -> pd.Data
     u["t_out"] = ctx.weather.set_index("time")["t_out"].reindex(u.index).to_numpy()
     h = u.resample("1h", label="left", closed="left").mean().reindex(
         pd.DatetimeIndex(ctx.indoor["time"]))
-    f = pd.DataFrame({"time": ctx.indoor["time"].to_numpy(),
+    f = pd.DataFrame({"time": ctx.indoor["time"].reset_index(drop=True),
                       "t_air": states["t_air"].to_numpy(), "rh_air": states["rh_air"].to_numpy(),
                       "co2_air": states["co2_air"].to_numpy(),
                       "radiation": h["radiation"].to_numpy(), "t_out": h["t_out"].to_numpy(),
@@ -63,7 +63,7 @@ def scores(ctx: Context, candidate: dict | None) -> dict[str, pd.DataFrame]:
     for name, (states, pipe) in sides.items():
         f = side_frame(ctx, states.reset_index(drop=True), pd.Series(np.asarray(pipe, float)))
         s = C.score_frame(f, _crop(ctx))
-        s.insert(0, "time", f["time"].to_numpy())
+        s.insert(0, "time", f["time"])  # aligned on the index: keeps the time zone
         out[name] = s
     return out
 
