@@ -53,7 +53,9 @@ def side_frame(ctx: Context, states: pd.DataFrame, t_pipe: pd.Series) -> pd.Data
 def scores(ctx: Context, candidate: dict | None) -> dict[str, pd.DataFrame]:
     """Hourly component scores of the log, default and candidate sides (``time`` + names)."""
     out = {}
-    log_pipe = ctx.actions["t_pipe"] if "t_pipe" in ctx.actions else ctx.indoor["t_air"]
+    # no logged pipe temperature (AGC3 exp. 2 without Koala): no heating evidence, proxy 0
+    log_pipe = ctx.actions["t_pipe"].fillna(ctx.indoor["t_air"]) if "t_pipe" in ctx.actions \
+        else ctx.indoor["t_air"]
     sides = {"log": (ctx.indoor, log_pipe)}
     for name, ov in (("default", None), ("candidate", candidate)):
         res = R.replay(ctx, ov)
@@ -72,8 +74,8 @@ def distances(ctx: Context, candidate: dict | None) -> pd.DataFrame:
     """W1 per (component, scale) between the log and each simulator side of one context."""
     sc = scores(ctx, candidate)
     rows = []
-    if "default" not in sc or "candidate" not in sc:
-        return pd.DataFrame(rows)
+    if "default" not in sc or "candidate" not in sc or any(len(v) == 0 for v in sc.values()):
+        return pd.DataFrame(rows)  # a side failed or has no complete hourly row
     day = {k: v.assign(date=v["time"].dt.floor("D")).groupby("date")[list(C.NAMES)].sum()
            for k, v in sc.items()}
     for comp in C.NAMES:
