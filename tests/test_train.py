@@ -25,6 +25,9 @@ def test_run_writes_cache_and_reuses_it(tmp_path):
     assert r["native_return"] == pytest.approx(trace.groupby("start_day").native_reward.sum().mean())
     (run / "trace.csv.gz").write_bytes(b"")  # a reused run must not retrain: result is read
     assert T.train(TINY, tmp_path) == r
+    (run / "trace.csv.gz").unlink()  # a committed cache has no traces: they are re-evaluated
+    assert T.train(TINY, tmp_path) == r
+    pd.testing.assert_frame_equal(T.load_trace(TINY, tmp_path), trace)
 
 
 def test_same_seed_gives_identical_evaluation_trace(tmp_path):

@@ -160,6 +160,10 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = False) -> dict:
     run = Path(cache) / spec.key()
     result = run / "result.json"
     if result.is_file():
+        if not (run / "trace.csv.gz").is_file():  # traces are not committed: re-evaluate
+            model = PPO.load(str(run / "model.zip"), device="cpu")
+            norm = VecNormalize.load(str(run / "vecnormalize.pkl"), _make_vec(spec))
+            evaluate_policy(spec, model, norm).to_csv(run / "trace.csv.gz", index=False)
         return json.loads(result.read_text())
     run.mkdir(parents=True, exist_ok=True)
     _write_json(run / "spec.json", {"name": spec.name, "key": spec.key(), **asdict(spec)})
