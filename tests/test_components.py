@@ -92,13 +92,16 @@ def test_actuation_proxy_weather_factors():
 
 def test_vectorised_twin_equals_scalar():
     rng = np.random.default_rng(0)
-    n = 200
+    n = 2000
     df = pd.DataFrame({"t_air": rng.uniform(10, 32, n), "rh_air": rng.uniform(40, 100, n),
                        "co2_air": rng.uniform(350, 1200, n), "radiation": rng.uniform(0, 900, n),
                        "t_out": rng.uniform(-5, 30, n),
                        **{k: rng.uniform(0, 1, n) for k in C.ACTION_KEYS}})
+    # exact gate edges too: radiation 50/100/150/400 and vent 0.3
+    df.loc[:40, "radiation"] = np.repeat([50.0, 100.0, 150.0, 400.0, 0.0], 9)[:41]
+    df.loc[:20, "vent"] = 0.3
     vec = C.score_frame(df, "cucumber")
-    for i in range(0, n, 37):
+    for i in range(n):
         r = df.iloc[i]
         one = C.score_timestep(r[list(C.STATE_KEYS)], r[list(C.WEATHER_KEYS)],
                                r[list(C.ACTION_KEYS)], "cucumber")

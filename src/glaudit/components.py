@@ -18,6 +18,7 @@ chose one; all choices are in :data:`CHOSEN` and fixed. Daytime is outside radia
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -329,11 +330,57 @@ def _inputs(state: Mapping, weather: Mapping, action: Mapping) -> dict:
     return x
 
 
+def _scalar_scores(x: Mapping, crop: str) -> dict[str, float]:
+    """All seven timestep scores of one step in plain floats (the hot path of the reward
+    wrapper); the vectorised functions above are its twin, and the tests hold them equal."""
+    t, rh, co2_air = float(x["t_air"]), float(x["rh_air"]), float(x["co2_air"])
+    rad, t_out = float(x["radiation"]), float(x["t_out"])
+    boil, co2, thscr, vent, lamp = (float(x[k]) for k in ("boil", "co2", "thscr", "vent", "lamp"))
+    day_sp, night_sp = SETPOINTS[crop]
+    day = rad > DAY_RADIATION
+    sp = day_sp if day else night_sp
+    v = 0.6108 * math.exp(17.27 * t / (t + 237.3)) * (1.0 - rh / 100.0)
+    f = CHOSEN["weather_floor"]
+    if t > sp + 1.5:
+        direction = 0.05 * vent - 0.03 * boil
+    elif t < sp - 1.5:
+        direction = 0.05 * boil - 0.03 * vent
+    else:
+        direction = 0.0
+    if day and rad > 100.0 and vent < 0.3 and co2_air < 800.0:
+        co2_dir = CHOSEN["co2_reward"] * co2
+    elif not day or vent >= 0.3:
+        co2_dir = -CHOSEN["co2_penalty"] * co2
+    else:
+        co2_dir = 0.0
+    if 0.5 <= v <= 1.2:
+        hum = 0.04
+    elif v < 0.5:
+        hum = CHOSEN["vpd_low_vent"] * (2.0 * vent - 1.0)
+    elif v > 1.5:
+        hum = -CHOSEN["vpd_high_vent"] * vent
+    else:
+        hum = 0.0
+    light = 0.02 * lamp if (day and rad < 100.0) else (-0.02 * lamp if not day else 0.0)
+    c = CHOSEN["screen"]
+    if day and rad > 400.0 and t > sp + 2.0:
+        screen = c * thscr
+    elif day and rad < 150.0:
+        screen = -c * thscr
+    else:
+        screen = 0.0 if day else c * thscr
+    c_cold = min(1.0, max(f, (sp - t_out) / CHOSEN["cold_ref"]))
+    c_dark = min(1.0, max(f, 1.0 - rad / CHOSEN["dark_ref"]))
+    return {"temperature_comfort": 0.1 * max(0.0, 1.0 - abs(t - sp) / 5.0),
+            "temperature_direction": direction, "co2_direction": co2_dir, "humidity_vpd": hum,
+            "light": light, "screen": screen,
+            "actuation_proxy": -0.03 * (0.3 * boil * c_cold + 0.2 * co2 + 0.15 * lamp * c_dark)}
+
+
 def score_timestep(state: Mapping, weather: Mapping, action: Mapping, crop: str) -> dict[str, float]:
     """Score one simulator timestep: one float per component name (see module docstring)."""
     x = _inputs(state, weather, action)
-    _crop(crop)
-    return {n: float(c.timestep(x, crop)) for n, c in COMPONENTS.items()}
+    return _scalar_scores(x, _crop(crop))
 
 
 def score_frame(df: pd.DataFrame, crop: str, names=NAMES) -> pd.DataFrame:
