@@ -58,9 +58,12 @@ def main() -> None:
     loop = [env_step_replay(ctx, c) for c in cands[:2]]
     loop_rate = 2 / (time.perf_counter() - t)
 
-    t = time.perf_counter()
-    fast = Parallel(n_jobs=2)(delayed(R.replay)(ctx, c) for c in cands)
-    fast_rate = len(cands) / (time.perf_counter() - t)
+    n = len(ctx.weather)
+    with Parallel(n_jobs=2) as pool:  # one pool for the whole search, as calibrate.search
+        pool(delayed(R.warm_up)(n) for _ in range(2))  # workers start and build the function
+        t = time.perf_counter()
+        fast = pool(delayed(R.replay)(ctx, c) for c in cands)
+        fast_rate = len(cands) / (time.perf_counter() - t)
 
     single = R.replay(ctx, cands[0])
     t = time.perf_counter()

@@ -162,6 +162,18 @@ def _step_function(dt: float = STEP_S):
     return ca.Function("G", [x, uo, tg, d, p], [xn, boil])
 
 
+@lru_cache(maxsize=16)
+def _window_function(n: int):
+    """The step function accumulated over ``n`` steps (built once per window length)."""
+    return _step_function().mapaccum(n)
+
+
+def warm_up(n: int = 864) -> bool:
+    """Build the CasADi functions in this process (e.g. in each parallel worker)."""
+    _window_function(n)
+    return True
+
+
 @dataclass
 class ReplayResult:
     """Simulated indoor climate of one context under one parameter vector."""
@@ -213,9 +225,8 @@ def replay(ctx: Context, overrides: Mapping | None = None) -> ReplayResult:
         targets = np.vstack([u["t_pipe_target"].ffill().bfill().fillna(0).to_numpy(),
                              u["t_heat_target"].ffill().bfill().fillna(0).to_numpy(),
                              np.full(n, 1.0 if use_pipe else 0.0)])
-    G = _step_function()
     try:
-        acc = G.mapaccum(n)
+        acc = _window_function(n)
         X, B = acc(x0, u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy().T, targets,
                    d.T, np.tile(p[:, None], (1, n)))
         X, B = np.asarray(X), np.asarray(B).ravel()

@@ -27,6 +27,7 @@ from glaudit.errors import ConfigError
 
 ENV_ID = "gl_gym/GreenLightTomato-v0"
 CONTROLS = ("boil", "co2", "thscr", "vent", "lamp", "blscr")  # GreenLight u order
+_INFO_KEYS = {k: f"r_{k}" for k in C.NAMES}
 
 
 @dataclass(frozen=True)
@@ -136,7 +137,7 @@ class ResidualRuleWrapper(gym.Wrapper):
     def step(self, action):
         rule, residual, final = self.compose(action)
         obs, r, term, trunc, info = self.env.step(final.astype(np.float32))
-        info = {**info, "u_rule": rule, "u_residual": residual, "u_final": final}
+        info.update(u_rule=rule, u_residual=residual, u_final=final)
         return obs, r, term, trunc, info
 
 
@@ -164,13 +165,13 @@ class ComponentRewardWrapper(gym.Wrapper):
         weather = current_weather(self.env)
         obs, native, term, trunc, info = self.env.step(action)
         u = info.get("u_final", info.get("controls"))
-        act = dict(zip(CONTROLS, np.asarray(u, dtype=float)))
+        act = dict(zip(CONTROLS, u.tolist()))
         scores = C.score_timestep(physical_state(self.env), weather, act, self.crop)
         diag = sum(self.weights[k] * v for k, v in scores.items())
-        r = float(native) if self.reward == "scalar" else \
-            self.native_mix * float(native) + self.diag_mix * diag
-        info = {**info, "native_reward": float(native), "diag_reward": diag,
-                **{f"r_{k}": v for k, v in scores.items()}, **weather}
+        native = float(native)
+        r = native if self.reward == "scalar" else self.native_mix * native + self.diag_mix * diag
+        info.update(native_reward=native, diag_reward=diag, **weather)
+        info.update({_INFO_KEYS[k]: v for k, v in scores.items()})
         return obs, r, term, trunc, info
 
 
