@@ -49,10 +49,19 @@ def test_actuator_mapping_on_crafted_logs():
     cap = p[109] / p[46] * 3600 * 1e-6
     u = R.control_inputs(_ctx(co2_dos=cap / 2), p)
     assert np.allclose(u["co2"], 0.5)
-    u = R.control_inputs(_ctx(co2_dos=np.nan, co2_sp=550.0), p)  # setpoint proxy, day only
-    day = _ctx().weather["radiation"].to_numpy() > 50
-    assert np.allclose(u["co2"][day], 0.5) and np.allclose(u["co2"][~day], 0.0)
+    u = R.control_inputs(_ctx(co2_dos=np.nan, co2_sp=550.0), p)  # setpoint: tracked in the step
+    assert np.allclose(u["co2_sp_target"], 550.0) and np.allclose(u["co2"], 0.0)
     assert np.allclose(u["t_pipe_target"], 45.0)
+
+
+def test_co2_setpoint_proxy_tracks_the_setpoint_by_day_only():
+    ctx = _ctx(hours=24, co2_dos=np.nan, co2_sp=800.0, vent_lee=0.0, vent_wind=0.0)
+    res = R.replay(ctx)
+    assert res.ok and res.meta["co2_mode"] == "setpoint tracking"
+    h = res.states.set_index("time")["co2_air"]
+    day = ctx.weather.set_index("time")["radiation"] > 50
+    assert h.max() < 800 + R.CO2_BAND  # no overdosing past the setpoint
+    assert h[h.index.hour == 13].mean() > h[h.index.hour == 9].mean() + 100  # dosing by day
 
 
 def test_replay_matches_a_plain_step_loop():

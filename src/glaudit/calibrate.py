@@ -205,7 +205,7 @@ def search_key(ids: list[str], spec: SearchSpec) -> str:
     import json
     from dataclasses import asdict
 
-    blob = json.dumps({"contexts": list(ids), "spec": asdict(spec), "schema": 2}, sort_keys=True)
+    blob = json.dumps({"contexts": list(ids), "spec": asdict(spec), "schema": 3}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 

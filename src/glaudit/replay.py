@@ -12,8 +12,10 @@ over their hour):
 * ``uThScr`` = energy screen % closed / 100; ``uBlScr`` = blackout screen % closed / 100;
 * ``uLamp`` = lamp % on / 100;
 * ``uCO2`` = logged dosing (kg m-2 h-1) / capacity (phiExtCo2 / aFlr, converted); where only a
-  setpoint is logged (AGC1, AGC3): the setpoint-derived proxy clip((CO2_sp − CO2_air,logged)
-  / 100 ppm, 0, 1) by day (radiation > 50 W m-2), 0 at night;
+  setpoint is logged (AGC1, AGC3): a setpoint-tracking proxy inside the step,
+  clip((CO2_sp − CO2_air,sim) / 100 ppm, 0, 1) by day (radiation > 50 W m-2), 0 at night —
+  a dosing controller that follows the logged setpoint (an open-loop proxy computed from the
+  logged CO2 instead saturates and overdoses: 5,000 ppm in AGC3 windows);
 * ``uBoil``: a proportional tracking rule inside the step, uBoil = clip(0.2 °C⁻¹ (T_pipe,logged
   − T_pipe,sim), 0, 1), since GreenLight's pipe temperature is a state driven only by the boiler
   valve. Where no pipe temperature is logged, the heating setpoint is tracked with the air
@@ -37,6 +39,7 @@ from glaudit.errors import ConfigError, DataError
 STEP_S = 300.0
 PIPE_GAIN = 0.2      # uBoil per °C of pipe-temperature shortfall
 HEAT_SP_GAIN = 0.5   # uBoil per °C of air below the heating setpoint (no pipe logged)
+CO2_BAND = 100.0     # ppm below the logged CO2 setpoint at which the proxy valve is fully open
 PARAMETERS = {46: "aFlr", 47: "aCov", 48: "hAir", 49: "hGh", 50: "cHecIn", 56: "hVent",
               59: "cDgh", 60: "cLeakage", 61: "cWgh", 108: "pBoil", 109: "phiExtCo2",
               172: "thetaLampMax"}
@@ -122,21 +125,22 @@ def control_inputs(ctx: Context, p: np.ndarray) -> pd.DataFrame:
     grid = pd.DatetimeIndex(ctx.weather["time"])
     a = ctx.actions.set_index("time").sort_index()
     a = a.reindex(grid, method="ffill").bfill()
-    ind = ctx.indoor.set_index("time").sort_index().reindex(grid, method="ffill").bfill()
     out = pd.DataFrame(index=grid)
     vents = [c for c in ("vent_lee", "vent_wind") if c in a and a[c].notna().any()]
     out["vent"] = (a[vents].mean(axis=1) / 100 if vents else 0.0)
     for src, dst in (("scr_energy", "thscr"), ("scr_blackout", "blscr"), ("lamp", "lamp")):
         out[dst] = a[src] / 100 if src in a and a[src].notna().any() else 0.0
     cap = p[109] / p[46] * 3600 * 1e-6  # kg m-2 h-1 at full valve
+    out["co2_sp_target"] = np.nan
     if "co2_dos" in a and a["co2_dos"].notna().any():
         out["co2"] = a["co2_dos"] / cap
     elif "co2_sp" in a and a["co2_sp"].notna().any():
-        day = ctx.weather.set_index("time")["radiation"].reindex(grid).fillna(0) > 50
-        out["co2"] = ((a["co2_sp"] - ind["co2_air"]) / 100.0).where(day, 0.0)
+        out["co2"] = 0.0  # computed inside the step from the simulated CO2 (see module doc)
+        out["co2_sp_target"] = a["co2_sp"].to_numpy()
     else:
         out["co2"] = 0.0
-    out = out.fillna(0.0).clip(0.0, 1.0)
+    cols = ["co2", "thscr", "vent", "lamp", "blscr"]
+    out[cols] = out[cols].fillna(0.0).clip(0.0, 1.0)
     out["t_pipe_target"] = a["t_pipe"] if "t_pipe" in a else np.nan
     out["t_heat_target"] = a["t_heat_sp"] if "t_heat_sp" in a else np.nan
     return out
@@ -151,13 +155,16 @@ def _step_function(dt: float = STEP_S):
     F = define_model(nx=28, nu=6, nd=10, n_params=208, dt=dt)
     x = ca.SX.sym("x", 28)
     uo = ca.SX.sym("uo", 5)      # co2, thscr, vent, lamp, blscr
-    tg = ca.SX.sym("tg", 3)      # pipe target, heat-setpoint target, use_pipe flag
+    tg = ca.SX.sym("tg", 5)      # pipe target, heat-setpoint target, use_pipe, CO2 sp, use_sp
     d = ca.SX.sym("d", 10)
     p = ca.SX.sym("p", 208)
     boil_pipe = PIPE_GAIN * (tg[0] - x[9])
     boil_air = HEAT_SP_GAIN * (tg[1] - x[2])
     boil = ca.fmin(1, ca.fmax(0, ca.if_else(tg[2] > 0.5, boil_pipe, boil_air)))
-    u = ca.vertcat(boil, uo)
+    co2_ppm = x[0] * 8.3144598 * (x[2] + 273.15) / (101325 * 44.01e-3)
+    co2_sp = ca.fmin(1, ca.fmax(0, (tg[3] - co2_ppm) / CO2_BAND)) * (d[0] > 50)
+    co2 = ca.if_else(tg[4] > 0.5, co2_sp, uo[0])
+    u = ca.vertcat(boil, co2, uo[1:])
     xn = F(x0=x, u=u, p=ca.vertcat(d, p))["xf"]
     return ca.Function("G", [x, uo, tg, d, p], [xn, boil])
 
@@ -218,13 +225,17 @@ def replay(ctx: Context, overrides: Mapping | None = None) -> ReplayResult:
         return ReplayResult(ctx.id, False, f"input: {exc}")
     n = len(d)
     use_pipe = u["t_pipe_target"].notna().any()
+    targets = np.zeros((5, n))
     if not use_pipe and not u["t_heat_target"].notna().any():
-        targets = np.zeros((3, n))
         targets[1] = -100.0  # no heating information: boiler stays off
     else:
-        targets = np.vstack([u["t_pipe_target"].ffill().bfill().fillna(0).to_numpy(),
-                             u["t_heat_target"].ffill().bfill().fillna(0).to_numpy(),
-                             np.full(n, 1.0 if use_pipe else 0.0)])
+        targets[0] = u["t_pipe_target"].ffill().bfill().fillna(0).to_numpy()
+        targets[1] = u["t_heat_target"].ffill().bfill().fillna(0).to_numpy()
+        targets[2] = 1.0 if use_pipe else 0.0
+    use_sp = u["co2_sp_target"].notna().any()
+    if use_sp:
+        targets[3] = u["co2_sp_target"].ffill().bfill().to_numpy()
+        targets[4] = 1.0
     try:
         acc = _window_function(n)
         X, B = acc(x0, u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy().T, targets,
@@ -244,7 +255,8 @@ def replay(ctx: Context, overrides: Mapping | None = None) -> ReplayResult:
               .reindex(pd.DatetimeIndex(ctx.indoor["time"])).reset_index()
               .rename(columns={"index": "time"}))
     return ReplayResult(ctx.id, True, states=states, hourly=hourly,
-                        meta={"boiler_mode": "pipe tracking" if use_pipe else "heating setpoint"})
+                        meta={"boiler_mode": "pipe tracking" if use_pipe else "heating setpoint",
+                              "co2_mode": "setpoint tracking" if use_sp else "logged dosing"})
 
 
 def rmse(sim, obs) -> float:
