@@ -150,7 +150,7 @@ class _Curve:
         return CB()
 
 
-def train(spec: RunSpec, cache: Path, *, progress: bool = False) -> dict:
+def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
     """Train (or resume, or reuse) one run; returns its result dict."""
     import torch
     from stable_baselines3 import PPO
@@ -180,16 +180,22 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = False) -> dict:
         norm = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=spec.ppo.gamma)
         model = PPO("MlpPolicy", norm, seed=spec.seed, device="cpu", verbose=0,
                     **asdict(spec.ppo))
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=spec.total_steps, initial=min(model.num_timesteps, spec.total_steps),
+               desc=f"train {spec.name}", unit="step", disable=not progress, leave=False)
     while model.num_timesteps < spec.total_steps:
         chunk = min(spec.checkpoint_every, spec.total_steps - model.num_timesteps)
-        model.learn(chunk, reset_num_timesteps=False, callback=curve.callback(),
-                    progress_bar=progress)
+        before = model.num_timesteps
+        model.learn(chunk, reset_num_timesteps=False, callback=curve.callback())
+        bar.update(model.num_timesteps - before)
         model.save(str(run / ".checkpoint.part.zip"))
         os.replace(run / ".checkpoint.part.zip", ck_model)
         norm.save(str(run / ".checkpoint_vecnorm.part"))
         os.replace(run / ".checkpoint_vecnorm.part", ck_norm)
         pd.DataFrame(curve.rows, columns=["timesteps", "env", "native_return"]).to_csv(
             ck_curve, index=False)
+    bar.close()
     shutil.copyfile(ck_model, run / "model.zip")
     shutil.copyfile(ck_norm, run / "vecnormalize.pkl")
     pd.DataFrame(curve.rows, columns=["timesteps", "env", "native_return"]).to_csv(
@@ -212,8 +218,10 @@ def evaluate_policy(spec: RunSpec, model, norm) -> pd.DataFrame:
     def policy(obs):
         o = norm.normalize_obs(obs[None, :])
         return model.predict(o, deterministic=True)[0][0]
+    from tqdm.auto import tqdm
+
     traces = []
-    for d in spec.start_days:
+    for d in tqdm(spec.start_days, desc=f"evaluate {spec.name}", leave=False):
         env = make_audit_env(spec.env_spec(d))
         t = rollout(env, policy, seed=spec.seed, label=spec.name)
         t.insert(1, "start_day", d)
