@@ -8,7 +8,7 @@ which no AGC log records, is the same heating proxy on every side: clip((T_pipe 
 30 °C, 0, 1), from the side's own pipe and air temperatures.
 
 Scales: *timestep* — the distribution of hourly scores; *daily sum* — the distribution of
-per-day sums of hourly scores. Distances are Wasserstein-1 (``scipy.stats``) between the log
+per-day sums of hourly scores. Distances are Wasserstein-1 (:func:`glaudit.stats.wasserstein`) between the log
 and each simulator side. ``aggregation_artifact`` shows what matching corrects: simulator
 scores summed per day at the simulator's 15-min resolution (96 values) against the one daily
 AGC-log proxy per day (:func:`components.score_daily`).
@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy.stats import wasserstein_distance
 
 from glaudit import components as C
 from glaudit import replay as R
+from glaudit.stats import wasserstein as wasserstein_distance
 from glaudit.data.contract import Context
 
 PIPE_SPAN = 30.0  # °C of pipe excess for a fully open boiler valve (heating proxy)
