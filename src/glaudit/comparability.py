@@ -8,8 +8,8 @@ which no AGC log records, is the same heating proxy on every side: clip((T_pipe 
 30 °C, 0, 1), from the side's own pipe and air temperatures.
 
 Scales: *timestep* — the distribution of hourly scores; *daily sum* — the distribution of
-per-day sums of hourly scores. Distances are Wasserstein-1 (:func:`glaudit.stats.wasserstein`) between the log
-and each simulator side. ``aggregation_artifact`` shows what matching corrects: simulator
+per-day sums of hourly scores. Distances are Wasserstein-1
+(:func:`glaudit.stats.wasserstein`) between the log and each simulator side. ``aggregation_artifact`` shows what matching corrects: simulator
 scores summed per day at the simulator's 15-min resolution (96 values) against the one daily
 AGC-log proxy per day (:func:`components.score_daily`).
 """
