@@ -130,8 +130,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return a.func(a)
     except GlauditError as exc:
+        from glaudit.reproduce import ReproduceError
+
         print(f"glaudit: error: {exc}", file=sys.stderr)
-        return 2 if not exc.__class__.__name__ == "ReproduceError" else 1
+        return 1 if isinstance(exc, ReproduceError) else 2
 
 
 if __name__ == "__main__":

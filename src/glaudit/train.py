@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from glaudit import components as C
-from glaudit.sim import CONTROLS, EnvSpec, make_audit_env
+from glaudit.sim import CONTROLS, EnvSpec, make_audit_env, physical_state
 
 SCHEDULER_ENV = "GLAUDIT_DASK_SCHEDULER"
 SCHEMA = 1  # bump when what a run computes changes, so old cache entries are not reused
@@ -94,8 +94,6 @@ def rollout(env, policy=None, *, seed: int = 0, label: str = "") -> pd.DataFrame
         obs, reward, term, trunc, info = env.step(action)
         row = {"step": step, "reward": float(reward), "native_reward": info["native_reward"],
                "radiation": info["radiation"], "t_out": info["t_out"]}
-        x = env.unwrapped.x
-        from glaudit.sim import physical_state
         row.update(physical_state(env))
         row["hour"] = float(env.unwrapped.hour_of_day)
         for i, c in enumerate(CONTROLS):
@@ -109,7 +107,6 @@ def rollout(env, policy=None, *, seed: int = 0, label: str = "") -> pd.DataFrame
             break
     df = pd.DataFrame(rows)
     df.insert(0, "label", label)
-    del x
     return df
 
 
@@ -276,10 +273,8 @@ def run_sweep(specs: list[RunSpec], cache: Path, *, n_jobs: int | None = None,
     if scheduler:
         from dask.distributed import Client
 
-        with Client(scheduler) as client, parallel_config(backend="dask"):
-            out = Parallel(return_as="list")(todo)
-            del client
-        return out
+        with Client(scheduler), parallel_config(backend="dask"):
+            return Parallel(return_as="list")(todo)
     if n_jobs == 1:
         return [_train_one(s, str(cache)) for s in tqdm(specs, desc="runs")]
     return list(tqdm(Parallel(n_jobs=n_jobs, return_as="generator")(todo), total=len(specs),
