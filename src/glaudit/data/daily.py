@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from glaudit.components import vpd_kpa  # preprint eq. 3, one definition for both sides
 from glaudit.data.store import DataStore
 from glaudit.data.teams import (TeamData, lamp_percent, on_weather_clock, pipe_temperature,
                                 team_data, vent_percent)
@@ -25,12 +26,6 @@ UNITS = {
     "radiation_sum": "MJ m-2 d-1",
     "radiation_day_mean": "W m-2", "day_hours": "h d-1", "t_out_mean": "°C",
 }
-
-
-def vpd_kpa(t_c, rh_pct):
-    """VPD(T, RH) = 0.6108 exp(17.27 T / (T + 237.3)) (1 − RH/100), kPa (preprint eq. 3)."""
-    t_c = np.asarray(t_c, dtype=float)
-    return 0.6108 * np.exp(17.27 * t_c / (t_c + 237.3)) * (1.0 - np.asarray(rh_pct) / 100.0)
 
 
 def daily_summary(td: TeamData, freq: str | None = None) -> pd.DataFrame:
