@@ -118,3 +118,24 @@ def test_calibrated_parameters_survive_reset_and_reach_the_reward():
         p = e.unwrapped.p
         assert p[46] == 15.0 and p[112] == pytest.approx(parameter_vector({46: 15.0, 48: 3.0})[112])
         assert e.unwrapped.reward_fn.p is p
+
+
+def test_fast_flatten_matches_gymnasium_flatten():
+    import gymnasium as gym
+
+    ours = sim.FlattenDictObservation(sim.make_env(120, season_days=1))
+    ref = gym.wrappers.FlattenObservation(sim.make_env(120, season_days=1))
+    assert ours.observation_space == ref.observation_space
+    a, _ = ours.reset(seed=3)
+    b, _ = ref.reset(seed=3)
+    u = np.full(6, 0.4, dtype=np.float32)
+    for _ in range(3):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+        a, b = ours.step(u)[0], ref.step(u)[0]
+    with pytest.raises(ConfigError, match="Dict of Box"):
+        sim.FlattenDictObservation(ref)
+
+
+def test_hot_path_clip_is_np_clip():
+    x = np.array([-0.3, 0.0, 0.2, 1.0, 1.7, np.nan])
+    np.testing.assert_array_equal(sim._clip(x, 0.0, 1.0), np.clip(x, 0.0, 1.0))

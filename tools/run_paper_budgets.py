@@ -1,0 +1,74 @@
+"""Train every paper-profile PPO run into the run cache, resumably, in priority order.
+
+The queue is built from the same profile parameters and spec functions the notebooks use, so
+``glaudit reproduce --profile paper`` afterwards finds every run cached:
+
+1. ``02``/``03`` learnability: 3 configs x 3 seeds x 500k steps;
+2. ``07`` actuation-proxy sweep: scalar + 6 proxy weights x 3 seeds x 100k;
+3. ``04`` ablation S1/S2: scalar, full and 7 one-outs x 3 seeds x 100k;
+4. ``04`` ablation S3: 21 pairs x 3 seeds x 100k.
+
+Runs shared between phases (e.g. the 100k scalar baseline) are trained once. Stop it at any
+time; a restart continues from each run's last 50k-step checkpoint.
+
+    nohup nice .venv/bin/python tools/run_paper_budgets.py > build/paper_runs.log 2>&1 &
+    .venv/bin/python tools/run_paper_budgets.py --list      # what is done, what is left
+"""
+import argparse
+import json
+
+from glaudit import audit, paths, sim
+from glaudit.profiles import get_profile
+from glaudit.train import run_sweep
+
+
+def queue() -> list[tuple[str, object]]:
+    prof = get_profile("paper")
+    out = []
+    p = prof.parameters("02_learnability")
+    out += [("02", audit.base_spec(p, cfg, s)) for s in p["seeds"] for cfg in sim.CONFIGS]
+    p = prof.parameters("07_actuation_sweep")
+    out += [("07", audit.base_spec(p, "scalar_tomato", s)) for s in p["seeds"]]
+    out += [("07", audit.with_weight(audit.base_spec(p, "component_tomato", s),
+                                     "actuation_proxy", w))
+            for w in p["proxy_weights"] for s in p["seeds"]]
+    p = prof.parameters("04_ablation")
+    groups = audit.ablation_specs(p, p["seeds"], p["pairs_of"])
+    out += [("04-S3" if "+" in name else "04", s) for name, g in groups.items() for s in g]
+    seen, unique = set(), []
+    for phase, s in out:
+        if s.key() not in seen:
+            seen.add(s.key())
+            unique.append((phase, s))
+    return unique
+
+
+def state(spec, cache) -> str:
+    run = cache / spec.key()
+    if (run / "result.json").is_file():
+        return "done"
+    curve = run / "checkpoint_curve.csv"
+    if (run / "checkpoint.zip").is_file():
+        last = curve.read_text().strip().splitlines()[-1].split(",")[0] if curve.is_file() else "?"
+        return f"checkpoint (~{last} steps)"
+    return "not started"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--phases", nargs="*", default=["02", "07", "04", "04-S3"])
+    ap.add_argument("--n-jobs", type=int, default=2)
+    ap.add_argument("--list", action="store_true", help="print each run's state and exit")
+    a = ap.parse_args()
+    cache = paths.run_cache_dir()
+    todo = [(ph, s) for ph, s in queue() if ph in a.phases]
+    for ph, s in todo:
+        print(f"{ph:6s} {s.key()} {s.name:55s} {state(s, cache)}", flush=True)
+    if a.list:
+        return
+    for r in run_sweep([s for _, s in todo], cache, n_jobs=a.n_jobs):
+        print(json.dumps({"name": r["name"], "native_return": r["native_return"]}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
