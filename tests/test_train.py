@@ -101,3 +101,39 @@ def test_default_simulator_keys_unchanged_by_the_params_field():
     assert calibrated.key() != TINY.key()
     assert T.RunSpec("scalar_tomato", 42, 500_000, start_days=(120, 180, 240), season_days=60,
                      ppo=T.PPOSettings()).key() == "1034b429119f64c0"
+
+
+def test_curve_sums_episodes_across_learn_chunks(tmp_path):
+    """TINY's 97-step episodes (2 envs in lockstep: 194 timesteps) straddle the chunk boundary
+    at 128; each must still be recorded whole."""
+    assert T.chunk_boundaries(TINY) == [128, 256]
+    T.train(TINY, tmp_path)
+    c = T.load_curve(TINY, tmp_path)
+    assert len(c) == 2 and (c["episode_steps"] == T.episode_length(TINY)).all()
+    assert c["complete"].all() and list(c["start_day"]) == [120, 180]
+    # a curve written before the fix has no episode_steps: the straddling episode is flagged
+    path = tmp_path / TINY.key() / "curve.csv"
+    pd.read_csv(path).drop(columns="episode_steps").to_csv(path, index=False)
+    assert not T.load_curve(TINY, tmp_path)["complete"].any()
+
+
+def test_chunk_boundaries_follow_whole_rollouts():
+    spec = replace(TINY, total_steps=500_000, checkpoint_every=50_000,
+                   start_days=(120, 180, 240), ppo=T.PPOSettings())
+    b = T.chunk_boundaries(spec)
+    assert b[:2] == [55_296, 110_592] and b[-1] == 503_808  # rollouts of 2048 x 3 steps
+    assert all(x % 6144 == 0 for x in b)
+
+
+def test_learning_curves_average_per_seed_then_over_seeds(tmp_path):
+    from glaudit import audit
+
+    specs = {"component_tomato": [TINY, replace(TINY, seed=123)]}
+    for s in specs["component_tomato"]:
+        T.train(s, tmp_path)
+    lc = audit.learning_curves(specs, tmp_path, bin_steps=256)
+    assert list(lc["start_day"]) == [120, 180] and (lc["n_seeds"] == 2).all()
+    per_seed = [T.load_curve(s, tmp_path).set_index("start_day")["native_return"]
+                for s in specs["component_tomato"]]
+    assert lc.set_index("start_day")["mean"].to_dict() == pytest.approx(
+        ((per_seed[0] + per_seed[1]) / 2).to_dict())

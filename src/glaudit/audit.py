@@ -11,7 +11,8 @@ import pandas as pd
 
 from glaudit import components as C
 from glaudit.sim import CONFIGS
-from glaudit.train import PPOSettings, RunSpec, evaluate_rule_floor, summarize_trace
+from glaudit.train import (PPOSettings, RunSpec, evaluate_rule_floor, load_curve,
+                           summarize_trace)
 
 RADIATION_BINS = (0.0, 50.0, 100.0, 200.0, np.inf)
 BIN_LABELS = ("0-50", "50-100", "100-200", "200+")
@@ -36,6 +37,30 @@ def results_frame(results: list[dict]) -> pd.DataFrame:
 def rule_floor(spec: RunSpec) -> dict:
     """Native return of the rule controller in the spec's envs (per start day and mean)."""
     return summarize_trace(evaluate_rule_floor(spec))
+
+
+def learning_curves(specs: dict[str, list[RunSpec]], cache, bin_steps: int = 50_000
+                    ) -> pd.DataFrame:
+    """Learning curves for ``figS1``: native return per training season of *complete* training
+    episodes, per configuration, training start day and bin of ``bin_steps`` timesteps (``bin``
+    is the bin's upper edge), averaged per seed first and then over seeds (``mean``, ``sd``,
+    ``n_seeds``). Start days are kept apart because their weather, and so their returns,
+    differ by ~1000 per season."""
+    rows = []
+    for config, group in specs.items():
+        for spec in group:
+            c = load_curve(spec, cache)
+            c = c[c["complete"]]
+            rows.append(c.assign(config=config, seed=spec.seed,
+                                 bin=-(-c["timesteps"] // bin_steps) * bin_steps))
+    cols = ["config", "start_day", "bin", "mean", "sd", "n_seeds"]
+    if not rows or not sum(len(r) for r in rows):
+        return pd.DataFrame(columns=cols)
+    per_seed = (pd.concat(rows).groupby(["config", "start_day", "bin", "seed"])["native_return"]
+                .mean().reset_index())
+    out = per_seed.groupby(["config", "start_day", "bin"])["native_return"].agg(
+        mean="mean", sd="std", n_seeds="count").reset_index()
+    return out[cols]
 
 
 def learnability_table(res: pd.DataFrame, floor_return: float) -> pd.DataFrame:

@@ -117,11 +117,25 @@ def _make_vec(spec: RunSpec):
     return DummyVecEnv(fns)
 
 
-class _Curve:
-    """SB3 callback state: per finished training episode, its native return."""
+CURVE_COLUMNS = ["timesteps", "env", "native_return", "episode_steps"]
 
-    def __init__(self):
+
+class _Curve:
+    """SB3 callback state: per finished training episode, its native return and length.
+
+    The per-env accumulators live here, not in the callback, so an episode that spans two
+    50k-step ``learn`` chunks is summed whole. (Runs trained before this fix recorded only the
+    part after the chunk boundary; :func:`load_curve` flags those rows.) A resumed run starts
+    from freshly reset envs, so its accumulators rightly start at zero.
+    """
+
+    def __init__(self, n_envs: int):
         self.rows = []
+        self.ret = np.zeros(n_envs)
+        self.steps = np.zeros(n_envs, dtype=int)
+
+    def frame(self) -> pd.DataFrame:
+        return pd.DataFrame(self.rows, columns=CURVE_COLUMNS)
 
     def callback(self):
         from stable_baselines3.common.callbacks import BaseCallback
@@ -129,20 +143,16 @@ class _Curve:
         outer = self
 
         class CB(BaseCallback):
-            def __init__(self):
-                super().__init__()
-                self.acc = None
-
             def _on_step(self) -> bool:
                 infos, dones = self.locals["infos"], self.locals["dones"]
-                if self.acc is None:
-                    self.acc = np.zeros(len(infos))
                 for i, (info, done) in enumerate(zip(infos, dones)):
-                    self.acc[i] += info.get("native_reward", 0.0)
+                    outer.ret[i] += info.get("native_reward", 0.0)
+                    outer.steps[i] += 1
                     if done:
                         outer.rows.append({"timesteps": int(self.num_timesteps), "env": i,
-                                           "native_return": float(self.acc[i])})
-                        self.acc[i] = 0.0
+                                           "native_return": float(outer.ret[i]),
+                                           "episode_steps": int(outer.steps[i])})
+                        outer.ret[i], outer.steps[i] = 0.0, 0
                 return True
         return CB()
 
@@ -167,7 +177,7 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
     ck_model, ck_norm, ck_curve = run / "checkpoint.zip", run / "checkpoint_vecnorm.pkl", \
         run / "checkpoint_curve.csv"
     venv = _make_vec(spec)
-    curve = _Curve()
+    curve = _Curve(len(spec.start_days))
     if ck_model.is_file() and ck_norm.is_file():
         norm = VecNormalize.load(str(ck_norm), venv)
         model = PPO.load(str(ck_model), env=norm, device="cpu")
@@ -190,13 +200,11 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
         os.replace(run / ".checkpoint.part.zip", ck_model)
         norm.save(str(run / ".checkpoint_vecnorm.part"))
         os.replace(run / ".checkpoint_vecnorm.part", ck_norm)
-        pd.DataFrame(curve.rows, columns=["timesteps", "env", "native_return"]).to_csv(
-            ck_curve, index=False)
+        curve.frame().to_csv(ck_curve, index=False)
     bar.close()
     shutil.copyfile(ck_model, run / "model.zip")
     shutil.copyfile(ck_norm, run / "vecnormalize.pkl")
-    pd.DataFrame(curve.rows, columns=["timesteps", "env", "native_return"]).to_csv(
-        run / "curve.csv", index=False)
+    curve.frame().to_csv(run / "curve.csv", index=False)
     trace = evaluate_policy(spec, model, norm)
     trace.to_csv(run / "trace.csv.gz", index=False)
     out = summarize_trace(trace) | {"name": spec.name, "key": spec.key(), "config": spec.config,
@@ -251,8 +259,44 @@ def load_trace(spec: RunSpec, cache: Path) -> pd.DataFrame:
     return pd.read_csv(Path(cache) / spec.key() / "trace.csv.gz")
 
 
+def episode_length(spec: RunSpec) -> int:
+    """Steps in one training season (gl-gym runs N + 1 steps of 15 min for N steps a season)."""
+    return spec.season_days * 96 + 1
+
+
+def chunk_boundaries(spec: RunSpec) -> list[int]:
+    """Timesteps at which a run's ``learn`` chunks (and checkpoints) end.
+
+    Each chunk asks for ``checkpoint_every`` steps (fewer at the end) and SB3 completes whole
+    rollouts of ``n_steps`` x (number of envs) steps.
+    """
+    rollout = spec.ppo.n_steps * len(spec.start_days)
+    out, b = [], 0
+    while b < spec.total_steps:
+        b += -(-min(spec.checkpoint_every, spec.total_steps - b) // rollout) * rollout
+        out.append(b)
+    return out
+
+
 def load_curve(spec: RunSpec, cache: Path) -> pd.DataFrame:
-    return pd.read_csv(Path(cache) / spec.key() / "curve.csv")
+    """A run's training curve: one row per finished training episode, with its start day and
+    ``complete`` (False for episodes recorded only in part; see :class:`_Curve`).
+
+    Rows with ``episode_steps`` are complete when it equals the season length. Older rows have
+    none; they are complete unless a chunk boundary falls strictly inside the episode (the
+    envs run in lockstep, so an episode ending at ``t`` began at ``t - n_envs x length``).
+    """
+    c = pd.read_csv(Path(cache) / spec.key() / "curve.csv")
+    if "episode_steps" not in c:
+        c["episode_steps"] = np.nan
+    n = episode_length(spec)
+    span = n * len(spec.start_days)
+    bounds = np.array(chunk_boundaries(spec)[:-1])
+    straddles = np.array([((bounds > t - span) & (bounds < t)).any()
+                          for t in c["timesteps"]], dtype=bool)
+    c["complete"] = np.where(c["episode_steps"].notna(), c["episode_steps"] == n, ~straddles)
+    c["start_day"] = [spec.start_days[int(i)] for i in c["env"]]
+    return c
 
 
 def _train_one(spec: RunSpec, cache: str) -> dict:
