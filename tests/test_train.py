@@ -137,3 +137,24 @@ def test_learning_curves_average_per_seed_then_over_seeds(tmp_path):
                 for s in specs["component_tomato"]]
     assert lc.set_index("start_day")["mean"].to_dict() == pytest.approx(
         ((per_seed[0] + per_seed[1]) / 2).to_dict())
+
+
+def test_longer_run_continues_the_finished_shorter_run(tmp_path, monkeypatch):
+    import stable_baselines3 as sb3
+
+    T.train(TINY, tmp_path)
+    longer = replace(TINY, total_steps=512)
+    assert T.shorter_finished_run(longer, tmp_path) == tmp_path / TINY.key()
+    assert T.shorter_finished_run(replace(longer, seed=7), tmp_path) is None
+    assert T.shorter_finished_run(TINY, tmp_path) is None
+    real_learn, calls = sb3.PPO.learn, []
+
+    def learn(self, *a, **k):
+        calls.append(self.num_timesteps)
+        return real_learn(self, *a, **k)
+    monkeypatch.setattr(sb3.PPO, "learn", learn)
+    r = T.train(longer, tmp_path)
+    assert calls == [256, 384]  # only the steps beyond the shorter run are trained
+    assert r["continued_from"] == TINY.key() and r["total_steps"] == 512
+    curve = T.load_curve(longer, tmp_path)
+    assert curve["timesteps"].iloc[0] == T.load_curve(TINY, tmp_path)["timesteps"].iloc[0]

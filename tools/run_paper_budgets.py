@@ -6,10 +6,13 @@ The queue is built from the same profile parameters and spec functions the noteb
 1. ``02``/``03`` learnability: 3 configs x 3 seeds x 500k steps;
 2. ``07`` actuation-proxy sweep: scalar + 6 proxy weights x 3 seeds x 100k;
 3. ``04`` ablation S1/S2: scalar, full and 7 one-outs x 3 seeds x 100k;
-4. ``04`` ablation S3: 21 pairs x 3 seeds x 100k.
+4. ``04`` ablation S3: 21 pairs x 3 seeds x 100k;
+5. ``10`` calibrated simulator (candidate of the cached search): scalar and component x 3
+   seeds x 500k, then ``10-1M``: the same to 1M steps, each continuing its finished 500k run.
 
-Runs shared between phases (e.g. the 100k scalar baseline) are trained once. Stop it at any
-time; a restart continues from each run's last 50k-step checkpoint.
+Runs shared between phases (e.g. the 100k scalar baseline) are trained once. ``10-1M`` runs
+after everything else so that its 500k runs are finished. Stop it at any time; a restart
+continues from each run's last 50k-step checkpoint.
 
     nohup nice .venv/bin/python tools/run_paper_budgets.py > build/paper_runs.log 2>&1 &
     .venv/bin/python tools/run_paper_budgets.py --list      # what is done, what is left
@@ -35,6 +38,16 @@ def queue() -> list[tuple[str, object]]:
     p = prof.parameters("04_ablation")
     groups = audit.ablation_specs(p, p["seeds"], p["pairs_of"])
     out += [("04-S3" if "+" in name else "04", s) for name, g in groups.items() for s in g]
+    p = prof.parameters("10_calibrated_ppo")
+    from glaudit import calibrate
+    from glaudit.data.store import open_store
+
+    _, res = calibrate.profile_search(open_store(), p["contexts"], p["n_candidates"],
+                                      p["search_seed"], n_jobs=p["n_jobs"])
+    cand = tuple(sorted(res.selected_values.items()))
+    for phase, steps in (("10", p["total_steps"]), ("10-1M", p["total_steps_long"])):
+        out += [(phase, audit.base_spec(p, cfg, s, total_steps=steps, params=cand))
+                for s in p["seeds"] for cfg in ("scalar_tomato", "component_tomato")]
     seen, unique = set(), []
     for phase, s in out:
         if s.key() not in seen:
@@ -56,7 +69,7 @@ def state(spec, cache) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--phases", nargs="*", default=["02", "07", "04", "04-S3"])
+    ap.add_argument("--phases", nargs="*", default=["02", "07", "04", "04-S3", "10", "10-1M"])
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--list", action="store_true", help="print each run's state and exit")
     a = ap.parse_args()
@@ -66,8 +79,12 @@ def main() -> None:
         print(f"{ph:6s} {s.key()} {s.name:55s} {state(s, cache)}", flush=True)
     if a.list:
         return
-    for r in run_sweep([s for _, s in todo], cache, n_jobs=a.n_jobs):
-        print(json.dumps({"name": r["name"], "native_return": r["native_return"]}), flush=True)
+    first = [s for ph, s in todo if ph != "10-1M"]
+    last = [s for ph, s in todo if ph == "10-1M"]
+    for group in (first, last):
+        for r in run_sweep(group, cache, n_jobs=a.n_jobs) if group else []:
+            print(json.dumps({"name": r["name"], "native_return": r["native_return"]}),
+                  flush=True)
 
 
 if __name__ == "__main__":

@@ -229,3 +229,15 @@ def cached_search(store, ids: list[str], spec: SearchSpec = SearchSpec(), *, cac
     tmp.write_bytes(pickle.dumps(res))
     tmp.replace(target)
     return res
+
+
+def profile_search(store, contexts, n_candidates: int, search_seed: int, *, n_jobs: int = 2
+                   ) -> tuple[list[str], SearchResult]:
+    """The shared search that a notebook's profile parameters name (``contexts``: context ids
+    or ``"all"``), as (context ids, cached result); notebooks 05, 06, 10 and the run-queue tool
+    all get the same candidate this way."""
+    from glaudit.data.contract import list_contexts
+
+    ids = list(list_contexts(store)["id"]) if contexts == "all" else list(contexts)
+    spec = SearchSpec(n_candidates=int(n_candidates), seed=int(search_seed))
+    return ids, cached_search(store, ids, spec, n_jobs=n_jobs)

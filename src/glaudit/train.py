@@ -72,7 +72,8 @@ class RunSpec:
     @property
     def name(self) -> str:
         w = "" if not self.weights else "_" + "_".join(f"{k}{v:g}" for k, v in self.weights)
-        return f"{self.config}{w}_s{self.seed}_{self.total_steps // 1000}k"
+        sim = "_calibrated" if self.params else ""
+        return f"{self.config}{w}{sim}_s{self.seed}_{self.total_steps // 1000}k"
 
 
 def _write_json(path: Path, obj) -> None:
@@ -178,6 +179,14 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
         run / "checkpoint_curve.csv"
     venv = _make_vec(spec)
     curve = _Curve(len(spec.start_days))
+    prefix = None
+    if not (ck_model.is_file() and ck_norm.is_file()):
+        prefix = shorter_finished_run(spec, cache)
+        if prefix is not None:  # e.g. the 1M budget check continues the finished 500k run
+            shutil.copyfile(prefix / "model.zip", ck_model)
+            shutil.copyfile(prefix / "vecnormalize.pkl", ck_norm)
+            shutil.copyfile(prefix / "curve.csv", ck_curve)
+            _write_json(run / "continued_from.json", {"key": prefix.name})
     if ck_model.is_file() and ck_norm.is_file():
         norm = VecNormalize.load(str(ck_norm), venv)
         model = PPO.load(str(ck_model), env=norm, device="cpu")
@@ -209,10 +218,39 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
     trace.to_csv(run / "trace.csv.gz", index=False)
     out = summarize_trace(trace) | {"name": spec.name, "key": spec.key(), "config": spec.config,
                                     "seed": spec.seed, "total_steps": spec.total_steps}
+    if (run / "continued_from.json").is_file():
+        out["continued_from"] = json.loads((run / "continued_from.json").read_text())["key"]
     _write_json(result, out)
     for p in (ck_model, ck_norm, ck_curve):
         p.unlink(missing_ok=True)
     return out
+
+
+def shorter_finished_run(spec: RunSpec, cache: Path) -> Path | None:
+    """The finished run in ``cache`` that is ``spec`` with the most steps below its own.
+
+    Training is chunked and checkpointed, so a longer run can start from a shorter run's final
+    model and VecNormalize statistics, exactly as if it had been interrupted there and resumed
+    (envs are reset at that point, as on any resume). ``result.json`` records the run it
+    continued (``continued_from``).
+    """
+    def same(d: dict) -> bool:
+        d = {k: v for k, v in d.items() if k not in ("name", "key", "total_steps",
+                                                     "checkpoint_every")}
+        return d == want
+    want = json.loads(json.dumps(asdict(spec)))
+    for k in ("total_steps", "checkpoint_every"):
+        want.pop(k)
+    best, best_steps = None, 0
+    for path in Path(cache).glob("*/spec.json"):
+        run = path.parent
+        if not (run / "result.json").is_file() or not (run / "model.zip").is_file():
+            continue
+        d = json.loads(path.read_text())
+        d.setdefault("params", [])
+        if best_steps < d.get("total_steps", 0) < spec.total_steps and same(d):
+            best, best_steps = run, d["total_steps"]
+    return best
 
 
 def evaluate_policy(spec: RunSpec, model, norm) -> pd.DataFrame:
