@@ -9,7 +9,7 @@ from glaudit import cli, reproduce
 from glaudit.errors import ConfigError
 from glaudit.profiles import PROFILES, get_profile
 
-ID = re.compile(r"^(tab:|fig:|S\d+a?$|figS\d+$|gap:|data:)")
+ID = re.compile(r"^(tab:|fig:|S\d+a?$|figS\d+$|gap:|data:|ext:)")
 
 
 @pytest.mark.slow
@@ -39,7 +39,7 @@ def test_smoke_profile_runs_every_notebook_and_writes_manifests(mirror, tmp_path
     assert {"S1a", "tab:component_reward_terms", "fig:diagnostic_workflow", "tab:500k", "figS1",
             "fig:co2_bins", "S12", "S1", "S2", "S3", "S4", "S6", "figS2",
             "tab:calibration_params", "S14", "tab:calibration_first_gates", "S7",
-            "fig:calibration_curve", "figS3", "S8", "S9"} <= ids
+            "fig:calibration_curve", "figS3", "S8", "S9", "ext:calibration_subset"} <= ids
 
 
 def _notebook(path, code):
@@ -126,3 +126,23 @@ def test_python_m_glaudit_help():
     out = subprocess.run([sys.executable, "-m", "glaudit", "--help"], capture_output=True,
                          text=True)
     assert out.returncode == 0 and "reproduce" in out.stdout and "fetch" in out.stdout
+
+
+def test_commit_id_is_dirty_only_for_code_changes(tmp_path):
+    import subprocess
+
+    def git(*a):
+        subprocess.run(["git", *a], cwd=tmp_path, check=True, capture_output=True)
+    git("init", "-q")
+    for f in ("src/x.py", "figures/f.png", "tables/t.csv", "data/runs/k/checkpoint.zip"):
+        (tmp_path / f).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / f).write_text("0")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    head = reproduce.commit_id(tmp_path)
+    assert len(head) == 40
+    for f in ("figures/f.png", "tables/t.csv", "data/runs/k/checkpoint.zip"):
+        (tmp_path / f).write_text("1")
+    assert reproduce.commit_id(tmp_path) == head
+    (tmp_path / "src/x.py").write_text("1")
+    assert reproduce.commit_id(tmp_path) == head + "+dirty"

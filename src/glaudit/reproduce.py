@@ -5,7 +5,8 @@
   ``paper`` profile and to ``build/<profile>/figures|tables`` otherwise.
 * Each output folder holds ``manifest.json``: a list of ``{id, path, notebook, profile,
   commit, created}``, where ``id`` is the preprint's label (``tab:500k``, ``S1a``, ``figS1``,
-  ...), ``gap:`` for the sim-to-real gap artifacts and ``data:`` for the data descriptions.
+  ...), ``gap:`` for the sim-to-real gap artifacts, ``ext:`` for sensitivity analyses beyond the
+  preprint and ``data:`` for the data descriptions.
 
 Notebooks register artifacts through :class:`Artifacts`; every file is written atomically.
 """
@@ -30,12 +31,21 @@ class ReproduceError(GlauditError):
     """A notebook failed; the message names the notebook and the cell."""
 
 
+DIRTY_EXEMPT = ("figures", "tables", "data/runs")
+
+
 def commit_id(root: Path = paths.ROOT) -> str:
-    """``git rev-parse HEAD`` of the checkout, ``+dirty`` when tracked files changed."""
+    """``git rev-parse HEAD`` of the checkout, ``+dirty`` when tracked code changed.
+
+    The outputs themselves (``figures/``, ``tables/``, rewritten by every reproduction) and the
+    run cache (``data/runs/``: content-addressed by run spec, with checkpoints that change
+    while runs train) do not count: only changes to what *makes* the outputs do.
+    """
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
                               text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                ".", *(f":(exclude){p}" for p in DIRTY_EXEMPT)],
                                cwd=root, capture_output=True, text=True, check=True).stdout
         return head + ("+dirty" if dirty.strip() else "")
     except (OSError, subprocess.CalledProcessError):
