@@ -1,18 +1,20 @@
 """Train every paper-profile PPO run into the run cache, resumably, in priority order.
 
 The queue is built from the same profile parameters and spec functions the notebooks use, so
-``glaudit reproduce --profile paper`` afterwards finds every run cached:
+``glaudit reproduce --profile paper`` afterwards finds every run cached. Phases:
 
-1. ``02``/``03`` learnability: 3 configs x 3 seeds x 500k steps;
-2. ``07`` actuation-proxy sweep: scalar + 6 proxy weights x 3 seeds x 100k;
-3. ``04`` ablation S1/S2: scalar, full and 7 one-outs x 3 seeds x 100k;
-4. ``04`` ablation S3: 21 pairs x 3 seeds x 100k;
-5. ``10`` calibrated simulator (candidate of the cached search): scalar and component x 3
-   seeds x 500k, then ``10-1M``: the same to 1M steps, each continuing its finished 500k run.
+* ``02`` learnability (also read by ``03``): 3 configs x 3 seeds x 500k steps;
+* ``10`` calibrated simulator (candidate of the cached search): scalar and component x 3
+  seeds x 500k, and ``10-1M``: the same to 1M steps, each continuing its finished 500k run;
+* ``07`` actuation-proxy sweep: scalar + 6 proxy weights x 3 seeds x 100k;
+* ``04`` ablation S1/S2: scalar, full and 7 one-outs x 3 seeds x 100k;
+* ``04-S3`` ablation pairs: 21 pairs x 3 seeds x 100k.
 
-Runs shared between phases (e.g. the 100k scalar baseline) are trained once. ``10-1M`` runs
-after everything else so that its 500k runs are finished. Stop it at any time; a restart
-continues from each run's last 50k-step checkpoint.
+They run in two waves, ``02``, ``10``, ``07`` and then ``10-1M``, ``04``, ``04-S3``, so that
+every 1M run finds its 500k run finished, with short 100k runs filling both cores at the end
+of each wave (shortest issue first: ``10`` completes the calibrated branch sooner than the
+ablation grid would). Runs shared between phases (e.g. the 100k scalar baseline) are trained
+once. Stop it at any time; a restart continues from each run's last 50k-step checkpoint.
 
     nohup nice .venv/bin/python tools/run_paper_budgets.py > build/paper_runs.log 2>&1 &
     .venv/bin/python tools/run_paper_budgets.py --list      # what is done, what is left
@@ -23,6 +25,9 @@ import json
 from glaudit import audit, paths, sim
 from glaudit.profiles import get_profile
 from glaudit.train import run_sweep
+
+
+WAVES = (("02", "10", "07"), ("10-1M", "04", "04-S3"))
 
 
 def queue() -> list[tuple[str, object]]:
@@ -69,7 +74,7 @@ def state(spec, cache) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--phases", nargs="*", default=["02", "07", "04", "04-S3", "10", "10-1M"])
+    ap.add_argument("--phases", nargs="*", default=[p for w in WAVES for p in w])
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--list", action="store_true", help="print each run's state and exit")
     a = ap.parse_args()
@@ -79,9 +84,8 @@ def main() -> None:
         print(f"{ph:6s} {s.key()} {s.name:55s} {state(s, cache)}", flush=True)
     if a.list:
         return
-    first = [s for ph, s in todo if ph != "10-1M"]
-    last = [s for ph, s in todo if ph == "10-1M"]
-    for group in (first, last):
+    for wave in WAVES:
+        group = [s for p in wave for ph, s in todo if ph == p]
         for r in run_sweep(group, cache, n_jobs=a.n_jobs) if group else []:
             print(json.dumps({"name": r["name"], "native_return": r["native_return"]}),
                   flush=True)
