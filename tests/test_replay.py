@@ -107,3 +107,12 @@ def test_real_context_replays(store):
     assert res.ok and len(res.states) == 72 * 12 and res.meta["boiler_mode"] == "pipe tracking"
     j = R.objective(res, ctx)
     assert 0 < j["rmse_t"] < 10 and 0 < j["rmse_pipe"] < 30
+
+
+def test_co2_unit_conversions_match_gl_gym_and_invert():
+    from gl_gym.environments.utils import co2dens2ppm
+
+    t, ppm = np.array([5.0, 20.0, 31.5]), np.array([400.0, 800.0, 1200.0])
+    mg = R.ppm_to_mg(t, ppm)
+    np.testing.assert_allclose(R.mg_to_ppm(t, mg), ppm, rtol=1e-12)
+    np.testing.assert_allclose(co2dens2ppm(t, mg * 1e-6), ppm, rtol=1e-9)

@@ -84,8 +84,18 @@ def _sat_vp(t):
     return 610.78 * np.exp(17.2694 * t / (t + 238.3))
 
 
-def _ppm_to_mg(t, ppm):
-    return 1e6 * 101325 * 44.01e-3 * ppm * 1e-6 / (8.3144598 * (t + 273.15))
+_R, _P_ATM, _M_CO2 = 8.3144598, 101325, 44.01e-3  # J mol-1 K-1, Pa, kg mol-1 (as GreenLight)
+
+
+def ppm_to_mg(t, ppm):
+    """CO2 mole fraction (ppm) to density (mg m-3) at air temperature ``t`` (°C).
+    Plain arithmetic, so it works on NumPy arrays and CasADi symbols alike."""
+    return 1e6 * _P_ATM * _M_CO2 * ppm * 1e-6 / (_R * (t + 273.15))
+
+
+def mg_to_ppm(t, mg):
+    """CO2 density (mg m-3) to mole fraction (ppm) at air temperature ``t`` (°C)."""
+    return mg * _R * (t + 273.15) / (_P_ATM * _M_CO2)
 
 
 def weather_matrix(ctx: Context) -> np.ndarray:
@@ -110,7 +120,7 @@ def weather_matrix(ctx: Context) -> np.ndarray:
     d[:, 0] = np.clip(w["radiation"].to_numpy(float), 0, None)
     d[:, 1] = t_out
     d[:, 2] = np.clip(w["rh_out"].to_numpy(float), 0, 100) / 100 * _sat_vp(t_out)
-    d[:, 3] = _ppm_to_mg(t_out, co2_out)
+    d[:, 3] = ppm_to_mg(t_out, co2_out)
     d[:, 4] = wind
     d[:, 5] = t_sky
     d[:, 6] = t_soil
@@ -161,7 +171,7 @@ def _step_function(dt: float = STEP_S):
     boil_pipe = PIPE_GAIN * (tg[0] - x[9])
     boil_air = HEAT_SP_GAIN * (tg[1] - x[2])
     boil = ca.fmin(1, ca.fmax(0, ca.if_else(tg[2] > 0.5, boil_pipe, boil_air)))
-    co2_ppm = x[0] * 8.3144598 * (x[2] + 273.15) / (101325 * 44.01e-3)
+    co2_ppm = mg_to_ppm(x[2], x[0])
     co2_sp = ca.fmin(1, ca.fmax(0, (tg[3] - co2_ppm) / CO2_BAND)) * (d[0] > 50)
     co2 = ca.if_else(tg[4] > 0.5, co2_sp, uo[0])
     u = ca.vertcat(boil, co2, uo[1:])
@@ -207,7 +217,7 @@ def initial_state(ctx: Context, d0: np.ndarray) -> np.ndarray:
     x[4] = x[21] = t + 1.0
     x[10] = t
     x[15] = x[16] = float(r["rh_air"]) / 100 * _sat_vp(t)
-    x[0] = x[1] = _ppm_to_mg(t, float(r["co2_air"]))
+    x[0] = x[1] = ppm_to_mg(t, float(r["co2_air"]))
     pipe = ctx.actions["t_pipe"].dropna() if "t_pipe" in ctx.actions else pd.Series(dtype=float)
     x[9] = float(pipe.iloc[0]) if len(pipe) else t
     return x
@@ -249,7 +259,7 @@ def replay(ctx: Context, overrides: Mapping | None = None) -> ReplayResult:
     states = pd.DataFrame({"time": ctx.weather["time"].to_numpy() + pd.Timedelta(seconds=STEP_S),
                            "t_air": t_air,
                            "rh_air": np.clip(100 * X[15] / _sat_vp(t_air), 0, 100),
-                           "co2_air": X[0] * 8.3144598 * (t_air + 273.15) / (101325 * 44.01e-3),
+                           "co2_air": mg_to_ppm(t_air, X[0]),
                            "vp_air": X[15], "t_pipe": X[9], "u_boil": B})
     hourly = (states.set_index("time").resample("1h", label="left", closed="left").mean()
               .reindex(pd.DatetimeIndex(ctx.indoor["time"])).reset_index()
