@@ -20,7 +20,11 @@ def test_run_writes_cache_and_reuses_it(tmp_path):
     assert json.loads((run / "spec.json").read_text())["seed"] == 42
     trace = T.load_trace(TINY, tmp_path)
     assert set(trace["start_day"]) == {120, 180} and len(trace) == 2 * 97  # gl-gym runs N + 1 steps
-    assert {"u_rule_co2", "u_res_co2", "co2", "native_reward", "temperature_comfort"} <= set(trace)
+    assert {"time", "u_rule_co2", "u_res_co2", "co2", "native_reward", "temperature_comfort"} <= set(trace)
+    for day, g in trace.groupby("start_day"):
+        t = pd.to_datetime(g["time"])
+        assert t.iloc[0] == pd.Timestamp(2010, 1, 1) + pd.Timedelta(days=day, minutes=15)
+        assert (t.diff().dropna() == pd.Timedelta("15min")).all()
     assert (trace["u_res_boil"].abs() <= 0.15 + 1e-9).all()
     assert r["native_return"] == pytest.approx(trace.groupby("start_day").native_reward.sum().mean())
     (run / "trace.csv.gz").write_bytes(b"")  # a reused run must not retrain: result is read

@@ -85,15 +85,22 @@ def _write_json(path: Path, obj) -> None:
 def rollout(env, policy=None, *, seed: int = 0, label: str = "") -> pd.DataFrame:
     """One deterministic season in an audit env; one row per 15-min step.
 
+    ``time`` is the end of the step in the weather file's clock (gl-gym starts a season at
+    ``start_day`` days after 1 January of the growth year, 00:00); ``hour`` is gl-gym's own
+    hour of day after the step.
+
     ``policy(obs) -> action`` in [-1, 1]^6; ``None`` is the rule floor (zero residual).
     """
     obs, _ = env.reset(seed=seed)
+    e = env.unwrapped
+    start = pd.Timestamp(int(e.growth_year), 1, 1) + pd.Timedelta(days=int(e.start_day))
     rows = []
     step = 0
     while True:
         action = np.zeros(6, dtype=np.float32) if policy is None else policy(obs)
         obs, reward, term, trunc, info = env.step(action)
-        row = {"step": step, "reward": float(reward), "native_reward": info["native_reward"],
+        row = {"step": step, "time": start + pd.Timedelta(seconds=(step + 1) * e.dt),
+               "reward": float(reward), "native_reward": info["native_reward"],
                "radiation": info["radiation"], "t_out": info["t_out"]}
         row.update(physical_state(env))
         row["hour"] = float(env.unwrapped.hour_of_day)
