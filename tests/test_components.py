@@ -140,3 +140,61 @@ def test_clear_errors_for_unknown_names():
     with pytest.raises(ConfigError, match="action lacks key"):
         C.score_timestep({"t_air": 1, "rh_air": 1, "co2_air": 1}, {"radiation": 1, "t_out": 1},
                          {"boil": 0}, "tomato")
+
+
+def _trace_csv(tmp_path):
+    row = {"t_air": 21.0, "rh_air": 75.0, "co2_air": 600.0, "radiation": 300.0, "t_out": 12.0,
+           "boil": 0.2, "co2": 0.5, "thscr": 0.0, "vent": 0.1, "lamp": 0.0, "blscr": 0.0,
+           "note": "kept"}
+    df = pd.DataFrame([row, {**row, "t_air": 17.0, "radiation": 0.0}])
+    path = tmp_path / "trace.csv"
+    df.to_csv(path, index=False)
+    return path
+
+
+def test_score_command_scores_a_users_trace(tmp_path):
+    from glaudit import cli
+
+    path = _trace_csv(tmp_path)
+    assert cli.main(["score", str(path), "--crop", "tomato"]) == 0
+    out = pd.read_csv(tmp_path / "trace_scored.csv")
+    want = C.score_timestep({"t_air": 21.0, "rh_air": 75.0, "co2_air": 600.0},
+                            {"radiation": 300.0, "t_out": 12.0},
+                            {"boil": 0.2, "co2": 0.5, "thscr": 0.0, "vent": 0.1, "lamp": 0.0,
+                             "blscr": 0.0}, "tomato")
+    for k, v in want.items():
+        assert out[f"r_{k}"].iloc[0] == pytest.approx(v)
+    assert out["r_sum"].iloc[0] == pytest.approx(sum(want.values()))
+    assert out["note"].iloc[0] == "kept"
+
+
+@pytest.mark.parametrize("change, message", [
+    ({("co2", 1): "lots"}, r"column 'co2': row 1: not a number \(value 'lots'\)"),
+    ({("t_air", 0): np.nan}, r"column 't_air': row 0: 1 missing value"),
+    ({("vent", 1): 35.0}, r"column 'vent': row 1: control outside \[0, 1\]"),
+])
+def test_read_trace_names_file_column_row_and_value(tmp_path, change, message):
+    from glaudit.errors import DataError
+
+    path = _trace_csv(tmp_path)
+    df = pd.read_csv(path).astype(object)
+    for (col, i), v in change.items():
+        df.loc[i, col] = v
+    df.to_csv(path, index=False)
+    with pytest.raises(DataError, match=message) as e:
+        C.read_trace(path)
+    assert str(path) in str(e.value)
+
+
+def test_read_trace_missing_columns_and_file(tmp_path):
+    from glaudit import cli
+    from glaudit.errors import DataError
+
+    path = tmp_path / "t.csv"
+    pd.DataFrame({"t_air": [20.0]}).to_csv(path, index=False)
+    with pytest.raises(DataError, match=r"missing column\(s\) \['rh_air'"):
+        C.read_trace(path)
+    with pytest.raises(DataError, match="does not exist"):
+        C.read_trace(tmp_path / "nope.csv")
+    assert cli.main(["score", str(path), "--crop", "tomato"]) == 2  # clear error, no traceback
+    assert not (tmp_path / "t_scored.csv").exists()

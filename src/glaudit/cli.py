@@ -1,4 +1,4 @@
-"""Command line: ``glaudit fetch | data check | contexts | reproduce``."""
+"""Command line: ``glaudit fetch | data check | contexts | export-context | score | reproduce``."""
 from __future__ import annotations
 
 import argparse
@@ -70,6 +70,25 @@ def cmd_export(a) -> int:
     return 0
 
 
+def cmd_score(a) -> int:
+    from pathlib import Path
+
+    from glaudit import components as C
+    from glaudit.reproduce import atomic_write
+
+    trace = C.read_trace(a.trace)
+    scores = C.score_frame(trace, a.crop)
+    out = trace.join(scores.add_prefix("r_"))
+    out["r_sum"] = scores.sum(axis=1)
+    target = Path(a.out) if a.out else Path(a.trace).with_name(Path(a.trace).stem + "_scored.csv")
+    atomic_write(target, lambda t: out.to_csv(t, index=False))
+    print(f"{len(out)} timesteps scored ({a.crop}) -> {target}")
+    print("mean per timestep:")
+    for k, v in scores.mean().items():
+        print(f"  {k:22s} {v:+.5f}")
+    return 0
+
+
 def cmd_reproduce(a) -> int:
     import os
 
@@ -113,6 +132,14 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("id")
     e.add_argument("directory")
     e.set_defaults(func=cmd_export)
+
+    s = sub.add_parser("score", help="score your own per-timestep trace (CSV) with the seven "
+                       "components")
+    s.add_argument("trace", help="CSV with t_air (°C), rh_air (%%), co2_air (ppm), radiation "
+                   "(W m-2), t_out (°C) and controls boil, co2, thscr, vent, lamp, blscr in [0, 1]")
+    s.add_argument("--crop", required=True, choices=["tomato", "cherry_tomato", "cucumber"])
+    s.add_argument("--out", metavar="CSV", help="default: <trace>_scored.csv beside the input")
+    s.set_defaults(func=cmd_score)
 
     r = sub.add_parser("reproduce", help="execute the notebooks with papermill")
     r.add_argument("--profile", required=True, choices=["smoke", "paper"])

@@ -392,6 +392,49 @@ def score_frame(df: pd.DataFrame, crop: str, names=NAMES) -> pd.DataFrame:
     return pd.DataFrame({n: component(n).timestep(df, crop) for n in names}, index=df.index)
 
 
+TRACE_KEYS = (*STATE_KEYS, *WEATHER_KEYS, *ACTION_KEYS)
+
+
+def read_trace(path) -> pd.DataFrame:
+    """A user's per-timestep trace (CSV) checked for :func:`score_frame`.
+
+    Needs the columns of :data:`TRACE_KEYS` in the units of :func:`score_timestep` (°C, %, ppm,
+    W m-2, normalised controls in [0, 1]); other columns are kept. Raises :class:`DataError`
+    naming the file, column, row (0-based data row) and value: missing columns, values that
+    are not numbers, gaps (NaN) and controls outside [0, 1].
+    """
+    from pathlib import Path
+
+    from glaudit.errors import DataError
+
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(path, "trace file does not exist")
+    try:
+        df = pd.read_csv(path)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise DataError(path, f"not a readable CSV table ({exc})") from None
+    missing = [k for k in TRACE_KEYS if k not in df.columns]
+    if missing:
+        raise DataError(path, f"missing column(s) {missing}; a trace needs {list(TRACE_KEYS)}")
+    for k in TRACE_KEYS:
+        num = pd.to_numeric(df[k], errors="coerce")
+        junk = num.isna() & df[k].notna()
+        if junk.any():
+            i = int(np.flatnonzero(junk)[0])
+            raise DataError(path, "not a number", column=k, row=i, value=df[k].iloc[i])
+        if num.isna().any():
+            i = int(np.flatnonzero(num.isna())[0])
+            raise DataError(path, f"{int(num.isna().sum())} missing value(s), first", column=k,
+                            row=i)
+        if k in ACTION_KEYS and ((num < 0) | (num > 1)).any():
+            i = int(np.flatnonzero((num < 0) | (num > 1))[0])
+            raise DataError(path, "control outside [0, 1] (normalise it first)", column=k,
+                            row=i, value=float(num.iloc[i]))
+        df[k] = num.astype(float)
+    return df
+
+
 DAILY_KEYS = ("t_air_day", "t_air_night", "t_air_mean", "rh_mean", "co2_day_mean", "co2_dosing",
               "vent_mean", "screen_day_mean", "screen_night_mean", "lamp_hours", "pipe_excess",
               "heat_energy", "radiation_sum", "t_out_mean")
