@@ -43,8 +43,8 @@ def learning_curves(specs: dict[str, list[RunSpec]], cache, bin_steps: int = 50_
                     ) -> pd.DataFrame:
     """Learning curves for ``figS1``: native return per training season of *complete* training
     episodes, per configuration, training start day and bin of ``bin_steps`` timesteps (``bin``
-    is the bin's upper edge), averaged per seed first and then over seeds (``mean``, ``sd``,
-    ``n_seeds``). Start days are kept apart because their weather, and so their returns,
+    is the bin's upper edge, ``timesteps`` the mean step count of its episodes, the x to plot),
+    averaged per seed first and then over seeds (``mean``, ``sd``, ``n_seeds``). Start days are kept apart because their weather, and so their returns,
     differ by ~1000 per season."""
     rows = []
     for config, group in specs.items():
@@ -53,13 +53,15 @@ def learning_curves(specs: dict[str, list[RunSpec]], cache, bin_steps: int = 50_
             c = c[c["complete"]]
             rows.append(c.assign(config=config, seed=spec.seed,
                                  bin=-(-c["timesteps"] // bin_steps) * bin_steps))
-    cols = ["config", "start_day", "bin", "mean", "sd", "n_seeds"]
+    cols = ["config", "start_day", "bin", "timesteps", "mean", "sd", "n_seeds"]
     if not rows or not sum(len(r) for r in rows):
         return pd.DataFrame(columns=cols)
-    per_seed = (pd.concat(rows).groupby(["config", "start_day", "bin", "seed"])["native_return"]
-                .mean().reset_index())
-    out = per_seed.groupby(["config", "start_day", "bin"])["native_return"].agg(
-        mean="mean", sd="std", n_seeds="count").reset_index()
+    per_seed = (pd.concat(rows).groupby(["config", "start_day", "bin", "seed"])
+                .agg(native_return=("native_return", "mean"), timesteps=("timesteps", "mean"))
+                .reset_index())
+    out = per_seed.groupby(["config", "start_day", "bin"]).agg(
+        timesteps=("timesteps", "mean"), mean=("native_return", "mean"),
+        sd=("native_return", "std"), n_seeds=("native_return", "count")).reset_index()
     return out[cols]
 
 
