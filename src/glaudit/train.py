@@ -186,7 +186,6 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
         run / "checkpoint_curve.csv"
     venv = _make_vec(spec)
     curve = _Curve(len(spec.start_days))
-    prefix = None
     if not (ck_model.is_file() and ck_norm.is_file()):
         prefix = shorter_finished_run(spec, cache)
         if prefix is not None:  # e.g. the 1M budget check continues the finished 500k run

@@ -1,0 +1,41 @@
+"""The paper-budget run queue builds exactly the runs the notebooks will ask for."""
+import importlib.util
+from collections import Counter
+from dataclasses import replace
+
+from glaudit import paths
+
+
+def _tool():
+    spec = importlib.util.spec_from_file_location(
+        "run_paper_budgets", paths.ROOT / "tools" / "run_paper_budgets.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_paper_run_queue_is_deduplicated_and_ordered(monkeypatch):
+    from types import SimpleNamespace
+
+    from glaudit import calibrate
+    from glaudit.data import store
+
+    # the calibrated candidate comes from the cached search; a stand-in keeps this test fast
+    monkeypatch.setattr(store, "open_store", lambda *a, **k: None)
+    monkeypatch.setattr(calibrate, "profile_search", lambda *a, **k: (
+        [], SimpleNamespace(selected_values={46: 20.0, 108: 5000.0})))
+    tool = _tool()
+    q = tool.queue()
+    keys = [s.key() for _, s in q]
+    assert len(keys) == len(set(keys))
+    # 07's scalar baseline, weight-1.0 and weight-0.0 runs are 04's scalar, full and
+    # no-actuation-proxy runs, so 04 adds 6 one-outs x 3 seeds
+    assert Counter(ph for ph, _ in q) == {"02": 9, "07": 21, "04": 18, "04-S3": 63, "10": 6,
+                                          "10-1M": 6}
+    long = [s for ph, s in q if ph == "10-1M"]
+    assert {replace(s, total_steps=500_000).key() for s in long} == \
+        {s.key() for ph, s in q if ph == "10"}
+    assert all(s.params == ((46, 20.0), (108, 5000.0)) for s in long)
+    wave = {p: i for i, w in enumerate(tool.WAVES) for p in w}
+    assert set(wave) == {"02", "07", "04", "04-S3", "10", "10-1M"}
+    assert wave["10"] < wave["10-1M"]
