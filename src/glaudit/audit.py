@@ -44,8 +44,8 @@ def learning_curves(specs: dict[str, list[RunSpec]], cache, bin_steps: int = 50_
     """Learning curves for ``figS1``: native return per training season of *complete* training
     episodes, per configuration, training start day and bin of ``bin_steps`` timesteps (``bin``
     is the bin's upper edge, ``timesteps`` the mean step count of its episodes, the x to plot),
-    averaged per seed first and then over seeds (``mean``, ``sd``, ``n_seeds``). Start days are kept apart because their weather, and so their returns,
-    differ by ~1000 per season."""
+    averaged per seed first and then over seeds (``mean``, ``sd``, ``n_seeds``). Start days
+    are kept apart because their weather, and so their returns, differ by ~1000 per season."""
     rows = []
     for config, group in specs.items():
         for spec in group:

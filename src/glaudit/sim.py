@@ -194,8 +194,8 @@ class FlattenDictObservation(gym.ObservationWrapper):
                 isinstance(s, gym.spaces.Box) for s in space.spaces.values()):
             raise ConfigError(f"expected a Dict of Box observations, not {space}")
         self._keys = tuple(space.spaces)
-        self._dtype = gym.spaces.utils.flatten_space(space).dtype
         self.observation_space = gym.spaces.utils.flatten_space(space)
+        self._dtype = self.observation_space.dtype
 
     def observation(self, obs):
         return np.concatenate([np.asarray(obs[k], dtype=self._dtype).ravel() for k in self._keys])
