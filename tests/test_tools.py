@@ -36,6 +36,17 @@ def test_paper_run_queue_is_deduplicated_and_ordered(monkeypatch):
     assert {replace(s, total_steps=500_000).key() for s in long} == \
         {s.key() for ph, s in q if ph == "10"}
     assert all(s.params == ((46, 20.0), (108, 5000.0)) for s in long)
-    wave = {p: i for i, w in enumerate(tool.WAVES) for p in w}
-    assert set(wave) == {"02", "07", "04", "04-S3", "10", "10-1M"}
-    assert wave["10"] < wave["10-1M"]
+    assert set(tool.PRIORITY) == {"02", "07", "04", "04-S3", "10", "10-1M"}
+    # one sweep: every 1M run is placed after, and told to wait for, its 500k run (and a
+    # 500k run of 02 after the 100k run of 04/07 with the same spec, which it continues)
+    from glaudit import train
+
+    order = train.continuation_order([s for p in tool.PRIORITY for ph, s in q if ph == p])
+    pos = {s.key(): i for i, (s, _) in enumerate(order)}
+    steps = {s.key(): s.total_steps for s, _ in order}
+    for s, after in order:
+        if s.total_steps == 1_000_000:
+            assert after == replace(s, total_steps=500_000).key()
+        if after is not None:
+            assert pos[after] < pos[s.key()] and steps[after] < s.total_steps
+    assert sum(a is not None for _, a in order) == 6 + 6  # 1M runs; 02's tomato runs at 100k

@@ -162,3 +162,23 @@ def test_longer_run_continues_the_finished_shorter_run(tmp_path, monkeypatch):
     assert r["continued_from"] == TINY.key() and r["total_steps"] == 512
     curve = T.load_curve(longer, tmp_path)
     assert curve["timesteps"].iloc[0] == T.load_curve(TINY, tmp_path)["timesteps"].iloc[0]
+
+
+def test_sweep_orders_a_continuation_after_the_run_it_continues(tmp_path):
+    """Listed first, the longer run still starts after (and waits for) the shorter one, so it
+    continues it rather than training its first 256 steps again."""
+    longer = replace(TINY, total_steps=512)
+    other = replace(TINY, seed=7)
+    order = T.continuation_order([longer, other, TINY])
+    assert [(s.key(), a) for s, a in order] == [(other.key(), None), (TINY.key(), None),
+                                                (longer.key(), TINY.key())]
+    out = T.run_sweep([longer, TINY], tmp_path, n_jobs=2)
+    assert [o["total_steps"] for o in out] == [512, 256]  # in the order asked for
+    cont = json.loads((tmp_path / longer.key() / "continued_from.json").read_text())
+    assert cont == {"key": TINY.key()}
+
+
+def test_a_continuation_whose_run_never_finishes_fails_clearly(tmp_path):
+    with pytest.raises(RuntimeError, match="waited .* for the run it continues"):
+        T._train_one(replace(TINY, total_steps=512), str(tmp_path), after=TINY.key(),
+                     poll_s=0.01, max_wait_s=0.02)

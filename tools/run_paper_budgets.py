@@ -10,11 +10,11 @@ The queue is built from the same profile parameters and spec functions the noteb
 * ``04`` ablation S1/S2: scalar, full and 7 one-outs x 3 seeds x 100k;
 * ``04-S3`` ablation pairs: 21 pairs x 3 seeds x 100k.
 
-They run in two waves, ``02``, ``10``, ``07`` and then ``10-1M``, ``04``, ``04-S3``, so that
-every 1M run finds its 500k run finished, with short 100k runs filling both cores at the end
-of each wave (shortest issue first: ``10`` completes the calibrated branch sooner than the
-ablation grid would). Runs shared between phases (e.g. the 100k scalar baseline) are trained
-once. Stop it at any time; a restart continues from each run's last 50k-step checkpoint.
+They run as one sweep in the order of ``PRIORITY`` (the calibrated branch first: it is the
+closest to complete); ``train.run_sweep`` starts each 1M run after its 500k run and lets it
+wait for it, so both cores stay busy without a barrier between budgets. Runs shared between
+phases (e.g. the 100k scalar baseline) are trained once. Stop it at any time; a restart
+continues from each run's last 50k-step checkpoint.
 
     nohup nice .venv/bin/python tools/run_paper_budgets.py > build/paper_runs.log 2>&1 &
     .venv/bin/python tools/run_paper_budgets.py --list      # what is done, what is left
@@ -27,7 +27,7 @@ from glaudit.profiles import get_profile
 from glaudit.train import run_sweep
 
 
-WAVES = (("02", "10", "07"), ("10-1M", "04", "04-S3"))
+PRIORITY = ("02", "10", "10-1M", "07", "04", "04-S3")
 
 
 def queue() -> list[tuple[str, object]]:
@@ -74,7 +74,7 @@ def state(spec, cache) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--phases", nargs="*", default=[p for w in WAVES for p in w])
+    ap.add_argument("--phases", nargs="*", default=list(PRIORITY), choices=PRIORITY)
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--list", action="store_true", help="print each run's state and exit")
     a = ap.parse_args()
@@ -84,11 +84,9 @@ def main() -> None:
         print(f"{ph:6s} {s.key()} {s.name:55s} {state(s, cache)}", flush=True)
     if a.list:
         return
-    for wave in WAVES:
-        group = [s for p in wave for ph, s in todo if ph == p]
-        for r in run_sweep(group, cache, n_jobs=a.n_jobs) if group else []:
-            print(json.dumps({"name": r["name"], "native_return": r["native_return"]}),
-                  flush=True)
+    group = [s for p in PRIORITY for ph, s in todo if ph == p]
+    for r in run_sweep(group, cache, n_jobs=a.n_jobs) if group else []:
+        print(json.dumps({"name": r["name"], "native_return": r["native_return"]}), flush=True)
 
 
 if __name__ == "__main__":

@@ -240,13 +240,7 @@ def shorter_finished_run(spec: RunSpec, cache: Path) -> Path | None:
     (envs are reset at that point, as on any resume). ``result.json`` records the run it
     continued (``continued_from``).
     """
-    def same(d: dict) -> bool:
-        d = {k: v for k, v in d.items() if k not in ("name", "key", "total_steps",
-                                                     "checkpoint_every")}
-        return d == want
-    want = json.loads(json.dumps(asdict(spec)))
-    for k in ("total_steps", "checkpoint_every"):
-        want.pop(k)
+    want = _continuation_identity(asdict(spec))
     best, best_steps = None, 0
     for path in Path(cache).glob("*/spec.json"):
         run = path.parent
@@ -254,9 +248,45 @@ def shorter_finished_run(spec: RunSpec, cache: Path) -> Path | None:
             continue
         d = json.loads(path.read_text())
         d.setdefault("params", [])
-        if best_steps < d.get("total_steps", 0) < spec.total_steps and same(d):
+        if best_steps < d.get("total_steps", 0) < spec.total_steps and \
+                _continuation_identity(d) == want:
             best, best_steps = run, d["total_steps"]
     return best
+
+
+def _continuation_identity(spec_dict: dict) -> dict:
+    """A spec's fields less its budget: two runs with the same identity continue each other."""
+    skip = ("name", "key", "total_steps", "checkpoint_every")
+    return {k: v for k, v in json.loads(json.dumps(spec_dict)).items() if k not in skip}
+
+
+def continuation_order(specs: list[RunSpec]) -> list[tuple[RunSpec, str | None]]:
+    """``specs`` reordered so that a run comes after the shorter run of the same sweep that it
+    continues (``shorter_finished_run``), each with that run's key (``None`` if it has none in
+    the sweep). Otherwise the order is kept, so a sweep's priorities stand."""
+    def prerequisite(s: RunSpec) -> RunSpec | None:
+        ident = _continuation_identity(asdict(s))
+        shorter = [o for o in specs if o.total_steps < s.total_steps
+                   and _continuation_identity(asdict(o)) == ident]
+        return max(shorter, key=lambda o: o.total_steps) if shorter else None
+
+    pre = {s.key(): prerequisite(s) for s in specs}
+    placed, held, out = set(), [], []
+
+    def place(s: RunSpec) -> None:
+        out.append((s, pre[s.key()].key() if pre[s.key()] else None))
+        placed.add(s.key())
+        for h in [h for h in held if pre[h.key()].key() == s.key()]:
+            held.remove(h)
+            place(h)
+    for s in specs:
+        if s.key() in placed:
+            continue
+        if pre[s.key()] is None or pre[s.key()].key() in placed:
+            place(s)
+        else:
+            held.append(s)
+    return out
 
 
 def evaluate_policy(spec: RunSpec, model, norm) -> pd.DataFrame:
@@ -343,7 +373,21 @@ def load_curve(spec: RunSpec, cache: Path) -> pd.DataFrame:
     return c
 
 
-def _train_one(spec: RunSpec, cache: str) -> dict:
+def _train_one(spec: RunSpec, cache: str, after: str | None = None,
+               poll_s: float = 30.0, max_wait_s: float = 24 * 3600.0) -> dict:
+    """Train ``spec``; with ``after`` (a run key), first wait until that run has finished in
+    ``cache`` (another worker trains it), so that ``spec`` continues it instead of starting
+    from scratch."""
+    import time
+
+    if after is not None and not (Path(cache) / spec.key() / "result.json").is_file():
+        waited = 0.0
+        while not (Path(cache) / after / "result.json").is_file():
+            if waited >= max_wait_s:
+                raise RuntimeError(f"run {spec.name} ({spec.key()}) waited {waited:.0f} s for "
+                                   f"the run it continues ({after}) to finish in {cache}")
+            time.sleep(poll_s)
+            waited += poll_s
     return train(spec, Path(cache))
 
 
@@ -351,22 +395,31 @@ def run_sweep(specs: list[RunSpec], cache: Path, *, n_jobs: int | None = None,
               scheduler: str | None = None) -> list[dict]:
     """Train every spec through one executor: joblib processes (one per core by default), or a
     Dask cluster at ``scheduler`` (``tcp://host:port``; default ``$GLAUDIT_DASK_SCHEDULER``,
-    which ``glaudit reproduce --scheduler`` sets). Finished runs come from the cache."""
+    which ``glaudit reproduce --scheduler`` sets). Finished runs come from the cache.
+
+    A run that continues a shorter run of the same sweep (e.g. a 1M-step budget check and its
+    500k run) is started after it and waits for it to finish, so the two never train the same
+    steps twice and both budgets can share the workers. Results are returned in the order of
+    ``specs``."""
     from joblib import Parallel, delayed, parallel_config
     from tqdm.auto import tqdm
 
     scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
     n_jobs = n_jobs or os.cpu_count() or 1
-    todo = [delayed(_train_one)(s, str(cache)) for s in specs]
+    order = continuation_order(list(specs))
+    todo = [delayed(_train_one)(s, str(cache), after) for s, after in order]
     if scheduler:
         from dask.distributed import Client
 
         with Client(scheduler), parallel_config(backend="dask"):
-            return Parallel(return_as="list")(todo)
-    if n_jobs == 1:
-        return [_train_one(s, str(cache)) for s in tqdm(specs, desc="runs")]
-    return list(tqdm(Parallel(n_jobs=n_jobs, return_as="generator")(todo), total=len(specs),
-                     desc="runs"))
+            done = Parallel(return_as="list")(todo)
+    elif n_jobs == 1:
+        done = [_train_one(s, str(cache), after) for s, after in tqdm(order, desc="runs")]
+    else:
+        done = list(tqdm(Parallel(n_jobs=n_jobs, return_as="generator")(todo),
+                         total=len(order), desc="runs"))
+    by_key = {s.key(): r for (s, _), r in zip(order, done)}
+    return [by_key[s.key()] for s in specs]
 
 
 def with_steps(spec: RunSpec, total_steps: int) -> RunSpec:
