@@ -17,6 +17,19 @@ def test_learnability_table_pass_fail_and_margins():
     assert t.loc["Component-reward cucumber", "status"] == "FAIL"  # seed 42 below the floor
 
 
+def test_matched_seed_table_rows_and_mean():
+    res = pd.DataFrame({"config": ["scalar_tomato"] * 3 + ["component_tomato"] * 2,
+                        "seed": [42, 123, 456, 42, 123],
+                        "native_return": [10.0, 12.0, 11.0, 11.0, 9.0]})
+    t = audit.matched_seed_table(res, floor_return=9.5).set_index("seed")
+    assert list(t.index) == ["42", "123", "mean"]  # seed 456 has no component run
+    assert t.loc["42", "component_minus_scalar"] == pytest.approx(1.0)
+    assert t.loc["mean", "component_minus_scalar"] == pytest.approx((1.0 - 3.0) / 2)
+    assert t.loc["123", "component_vs_floor"] == pytest.approx(-0.5)
+    assert not t.loc["123", "both_clear_floor"] and t.loc["42", "both_clear_floor"]
+    assert not t.loc["mean", "both_clear_floor"]
+
+
 def test_co2_timing_contrast_and_bins():
     tr = pd.DataFrame({"radiation": [0, 10, 60, 150, 300, 300], "co2": [0.1, 0.3, 0.5, 0.7, 0.9, 1.0]})
     r = audit.co2_timing(tr)

@@ -87,6 +87,25 @@ def learnability_table(res: pd.DataFrame, floor_return: float) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def matched_seed_table(res: pd.DataFrame, floor_return: float,
+                       configs: tuple[str, str] = ("scalar_tomato", "component_tomato")
+                       ) -> pd.DataFrame:
+    """``S9``-style table: one row per seed present in both configurations (native return of
+    each, component − scalar, each one's margin over the rule floor, both above it?) and a
+    ``mean`` row. Native returns are per season, as in ``learnability_table``."""
+    a, b = (res[res.config == c].set_index("seed")["native_return"] for c in configs)
+    seeds = sorted(set(a.index) & set(b.index))
+    t = pd.DataFrame({"seed": [str(s) for s in seeds], "scalar": a[seeds].to_numpy(),
+                      "component": b[seeds].to_numpy()})
+    t["component_minus_scalar"] = t["component"] - t["scalar"]
+    t["scalar_vs_floor"] = t["scalar"] - floor_return
+    t["component_vs_floor"] = t["component"] - floor_return
+    t["both_clear_floor"] = (t["scalar_vs_floor"] > 0) & (t["component_vs_floor"] > 0)
+    mean = t.drop(columns=["seed", "both_clear_floor"]).mean().to_dict()
+    mean.update(seed="mean", both_clear_floor=bool(t["both_clear_floor"].all()))
+    return pd.concat([t, pd.DataFrame([mean])], ignore_index=True)
+
+
 def co2_timing(trace: pd.DataFrame) -> dict:
     """Day/night CO2 action contrast and mean action per radiation bin (normalised u_CO2)."""
     day = trace["radiation"] > C.DAY_RADIATION

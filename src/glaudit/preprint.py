@@ -37,6 +37,17 @@ S4 = {  # (configuration, weight): reward mean, sd, proxy mean, sd
     ("Component reward", 1.0): (0.5628, 0.0084, -0.6094, 0.0739),
     ("Component reward", 1.5): (0.5654, 0.0033, -0.5646, 0.1798),
 }
+S8 = {  # calibrated simulator, 500k: native mean, sd, delta vs rule floor, status
+    "Scalar-reward tomato baseline": (89.526, 0.663, 22.690, "PASS"),
+    "Component-reward tomato": (89.392, 0.540, 22.556, "PASS"),
+}
+S8_MARGINS = (0.554, -0.912, -0.042)  # matched-seed component - scalar, seeds 42, 123, 456
+S9 = {  # 1M steps, seed: scalar, component, component - scalar, scalar / component vs floor
+    "42": (88.096, 89.387, 1.291, 21.260, 22.551),
+    "123": (89.383, 89.671, 0.288, 22.547, 22.835),
+    "456": (88.420, 88.827, 0.406, 21.584, 21.991),
+    "mean": (88.633, 89.295, 0.662, 21.797, 22.459),
+}
 CALIBRATION_SELECTED = {46: 14.982, 47: 72.632, 48: 3.000, 49: 5.211, 50: 4.675, 56: 1.101,
                         59: 0.110, 60: 2.37e-4, 61: 0.0185, 108: 4403.9, 109: 20.0, 172: 300.0}
 CALIBRATION_GATES_MEAN = {"delta_J": 1.376, "delta_T_rmse": 0.184, "delta_RH_rmse": 4.274,
