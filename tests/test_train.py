@@ -59,6 +59,7 @@ def test_interrupted_run_resumes_from_checkpoint(tmp_path, monkeypatch):
     run = tmp_path / TINY.key()
     assert calls == [128] and (run / "checkpoint.zip").is_file()
     assert not (run / "result.json").exists()
+    assert T.run_state(TINY, tmp_path) == "checkpoint at 128 steps"
     resumed = True
     calls.clear()
     r = T.train(TINY, tmp_path)
@@ -146,7 +147,9 @@ def test_learning_curves_average_per_seed_then_over_seeds(tmp_path):
 def test_longer_run_continues_the_finished_shorter_run(tmp_path, monkeypatch):
     import stable_baselines3 as sb3
 
+    assert T.run_state(TINY, tmp_path) == "not started"
     T.train(TINY, tmp_path)
+    assert T.run_state(TINY, tmp_path) == "done"
     longer = replace(TINY, total_steps=512)
     assert T.shorter_finished_run(longer, tmp_path) == tmp_path / TINY.key()
     assert T.shorter_finished_run(replace(longer, seed=7), tmp_path) is None

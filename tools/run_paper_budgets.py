@@ -24,7 +24,7 @@ import json
 
 from glaudit import audit, paths, sim
 from glaudit.profiles import get_profile
-from glaudit.train import run_sweep
+from glaudit.train import run_state, run_sweep
 
 
 PRIORITY = ("02", "10", "10-1M", "07", "04", "04-S3")
@@ -61,17 +61,6 @@ def queue() -> list[tuple[str, object]]:
     return unique
 
 
-def state(spec, cache) -> str:
-    run = cache / spec.key()
-    if (run / "result.json").is_file():
-        return "done"
-    curve = run / "checkpoint_curve.csv"
-    if (run / "checkpoint.zip").is_file():
-        last = curve.read_text().strip().splitlines()[-1].split(",")[0] if curve.is_file() else "?"
-        return f"checkpoint (~{last} steps)"
-    return "not started"
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--phases", nargs="*", default=list(PRIORITY), choices=PRIORITY)
@@ -81,7 +70,7 @@ def main() -> None:
     cache = paths.run_cache_dir()
     todo = [(ph, s) for ph, s in queue() if ph in a.phases]
     for ph, s in todo:
-        print(f"{ph:6s} {s.key()} {s.name:55s} {state(s, cache)}", flush=True)
+        print(f"{ph:6s} {s.key()} {s.name:55s} {run_state(s, cache)}", flush=True)
     if a.list:
         return
     group = [s for p in PRIORITY for ph, s in todo if ph == p]

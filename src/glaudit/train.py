@@ -232,6 +232,23 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
     return out
 
 
+def run_state(spec: RunSpec, cache: Path) -> str:
+    """``done``, ``checkpoint at N steps`` (N read from the checkpoint's SB3 archive) or
+    ``not started``: where ``spec`` stands in ``cache``."""
+    import zipfile
+
+    run = Path(cache) / spec.key()
+    if (run / "result.json").is_file():
+        return "done"
+    if (run / "checkpoint.zip").is_file():
+        try:
+            with zipfile.ZipFile(run / "checkpoint.zip") as z:
+                return f"checkpoint at {json.loads(z.read('data'))['num_timesteps']} steps"
+        except (zipfile.BadZipFile, KeyError, ValueError):  # being written right now
+            return "checkpoint"
+    return "not started"
+
+
 def shorter_finished_run(spec: RunSpec, cache: Path) -> Path | None:
     """The finished run in ``cache`` that is ``spec`` with the most steps below its own.
 
