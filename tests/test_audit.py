@@ -52,6 +52,13 @@ def test_ablation_indices_follow_their_definitions():
     assert one["Temperature direction"] == pytest.approx(0.015)
     assert s3.iloc[0]["interaction_index"] == pytest.approx((101 + 100.5 - 98 - 102) / 100)
     assert s1.set_index("configuration").loc["Scalar-reward tomato baseline", "delta_vs_full"] == -2.0
+    assert s2.se.eq(0).all()  # identical seeds: no seed noise
+    # seed noise: comfort's removal costs 1 on seed 1 and 3 on seed 2 -> per-seed index sd
+    returns["temperature_comfort"] = pd.Series([101.0, 99.0], index=seeds)
+    _, s2, _ = audit.ablation_tables(returns)
+    row = s2.set_index("component").loc["Temperature comfort"]
+    assert row.one_out_index == pytest.approx(0.02)
+    assert row.se == pytest.approx(np.std([0.01, 0.03], ddof=1) / np.sqrt(2))
 
 
 def test_weights_of_one_share_the_full_runs_cache_key():

@@ -172,8 +172,17 @@ def ablation_tables(returns: dict[str, pd.Series]) -> tuple[pd.DataFrame, pd.Dat
     * one-out index of k: (R_full − R_-k) / R_scalar  (positive: removing k lowers reward);
     * pairwise interaction of j, k: (R_-j + R_-k − R_-jk − R_full) / R_scalar, i.e. how much
       more the pair contributes together than the sum of their one-out contributions.
+
+    Runs of the same seed share their start states and PPO seed, so each index is also the mean
+    of per-seed indices; ``se`` is their standard error (sd over seeds / √n, same units), the
+    seed-to-seed noise an index must exceed to rank anything.
     """
     mean = {k: v.mean() for k, v in returns.items()}
+
+    def se(numerator: pd.Series) -> float:
+        n = numerator.notna().sum()
+        return float(numerator.std(ddof=1) / np.sqrt(n) / abs(mean["scalar"])) if n > 1 \
+            else np.nan
     r_full, r_scalar = mean["full"], mean["scalar"]
     s1 = [{"configuration": "Scalar-reward tomato baseline", "native_mean": r_scalar,
            "native_sd": returns["scalar"].std(ddof=1), "delta_vs_full": r_scalar - r_full,
@@ -183,8 +192,10 @@ def ablation_tables(returns: dict[str, pd.Series]) -> tuple[pd.DataFrame, pd.Dat
         s1.append({"configuration": label, "native_mean": mean[key],
                    "native_sd": returns[key].std(ddof=1), "delta_vs_full": mean[key] - r_full,
                    "delta_vs_scalar": mean[key] - r_scalar})
+    full = returns["full"]
     s2 = pd.DataFrame([{"component": C.COMPONENTS[k].title,
-                        "one_out_index": (r_full - mean[k]) / abs(r_scalar)}
+                        "one_out_index": (r_full - mean[k]) / abs(r_scalar),
+                        "se": se(full - returns[k])}
                        for k in C.NAMES if k in mean]).sort_values("one_out_index",
                                                                    ascending=False)
     pairs = []
@@ -193,8 +204,9 @@ def ablation_tables(returns: dict[str, pd.Series]) -> tuple[pd.DataFrame, pd.Dat
             j, k = key.split("+")
             pairs.append({"pair": f"{C.COMPONENTS[j].title} x {C.COMPONENTS[k].title}",
                           "interaction_index": (mean[j] + mean[k] - mean[key] - r_full)
-                          / abs(r_scalar)})
-    s3 = pd.DataFrame(pairs, columns=["pair", "interaction_index"]).sort_values(
+                          / abs(r_scalar),
+                          "se": se(returns[j] + returns[k] - returns[key] - full)})
+    s3 = pd.DataFrame(pairs, columns=["pair", "interaction_index", "se"]).sort_values(
         "interaction_index", ascending=False)
     return pd.DataFrame(s1), s2.reset_index(drop=True), s3.reset_index(drop=True)
 
