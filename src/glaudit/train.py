@@ -211,11 +211,13 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
         before = model.num_timesteps
         model.learn(chunk, reset_num_timesteps=False, callback=curve.callback())
         bar.update(model.num_timesteps - before)
+        # all three parts written first, then swapped in, so a crash leaves a consistent set
         model.save(str(run / ".checkpoint.part.zip"))
-        os.replace(run / ".checkpoint.part.zip", ck_model)
         norm.save(str(run / ".checkpoint_vecnorm.part"))
+        curve.frame().to_csv(run / ".checkpoint_curve.part", index=False)
+        os.replace(run / ".checkpoint.part.zip", ck_model)
         os.replace(run / ".checkpoint_vecnorm.part", ck_norm)
-        curve.frame().to_csv(ck_curve, index=False)
+        os.replace(run / ".checkpoint_curve.part", ck_curve)
     bar.close()
     shutil.copyfile(ck_model, run / "model.zip")
     shutil.copyfile(ck_norm, run / "vecnormalize.pkl")
