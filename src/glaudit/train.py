@@ -401,6 +401,9 @@ def _train_one(spec: RunSpec, cache: str, after: str | None = None,
 
     if after is not None and not (Path(cache) / spec.key() / "result.json").is_file():
         waited = 0.0
+        if not (Path(cache) / after / "result.json").is_file():
+            print(f"{spec.name}: waiting for run {after}, which it continues, to finish",
+                  flush=True)
         while not (Path(cache) / after / "result.json").is_file():
             if waited >= max_wait_s:
                 raise RuntimeError(f"run {spec.name} ({spec.key()}) waited {waited:.0f} s for "
