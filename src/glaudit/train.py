@@ -283,10 +283,11 @@ def continuation_order(specs: list[RunSpec]) -> list[tuple[RunSpec, str | None]]
     """``specs`` reordered so that a run comes after the shorter run of the same sweep that it
     continues (``shorter_finished_run``), each with that run's key (``None`` if it has none in
     the sweep). Otherwise the order is kept, so a sweep's priorities stand."""
+    identity = {s.key(): _continuation_identity(asdict(s)) for s in specs}
+
     def prerequisite(s: RunSpec) -> RunSpec | None:
-        ident = _continuation_identity(asdict(s))
         shorter = [o for o in specs if o.total_steps < s.total_steps
-                   and _continuation_identity(asdict(o)) == ident]
+                   and identity[o.key()] == identity[s.key()]]
         return max(shorter, key=lambda o: o.total_steps) if shorter else None
 
     pre = {s.key(): prerequisite(s) for s in specs}
@@ -401,10 +402,11 @@ def _train_one(spec: RunSpec, cache: str, after: str | None = None,
 
     if after is not None and not (Path(cache) / spec.key() / "result.json").is_file():
         waited = 0.0
-        if not (Path(cache) / after / "result.json").is_file():
+        prerequisite_result = Path(cache) / after / "result.json"
+        if not prerequisite_result.is_file():
             print(f"{spec.name}: waiting for run {after}, which it continues, to finish",
                   flush=True)
-        while not (Path(cache) / after / "result.json").is_file():
+        while not prerequisite_result.is_file():
             if waited >= max_wait_s:
                 raise RuntimeError(f"run {spec.name} ({spec.key()}) waited {waited:.0f} s for "
                                    f"the run it continues ({after}) to finish in {cache}")
@@ -421,8 +423,10 @@ def run_sweep(specs: list[RunSpec], cache: Path, *, n_jobs: int | None = None,
 
     A run that continues a shorter run of the same sweep (e.g. a 1M-step budget check and its
     500k run) is started after it and waits for it to finish, so the two never train the same
-    steps twice and both budgets can share the workers. Results are returned in the order of
-    ``specs``."""
+    steps twice and both budgets can share the workers. On a Dask cluster the wait relies on
+    tasks starting roughly in submission order (the shorter run is submitted first), which is
+    Dask's default FIFO-like behaviour for independent tasks. Results are returned in the order
+    of ``specs``."""
     from joblib import Parallel, delayed, parallel_config
     from tqdm.auto import tqdm
 
