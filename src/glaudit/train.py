@@ -283,14 +283,14 @@ def continuation_order(specs: list[RunSpec]) -> list[tuple[RunSpec, str | None]]
     """``specs`` reordered so that a run comes after the shorter run of the same sweep that it
     continues (``shorter_finished_run``), each with that run's key (``None`` if it has none in
     the sweep). Otherwise the order is kept, so a sweep's priorities stand."""
-    identity = {s.key(): _continuation_identity(asdict(s)) for s in specs}
+    identity = [_continuation_identity(asdict(s)) for s in specs]
 
-    def prerequisite(s: RunSpec) -> RunSpec | None:
-        shorter = [o for o in specs if o.total_steps < s.total_steps
-                   and identity[o.key()] == identity[s.key()]]
+    def prerequisite(i: int) -> RunSpec | None:
+        shorter = [o for o, ident in zip(specs, identity)
+                   if o.total_steps < specs[i].total_steps and ident == identity[i]]
         return max(shorter, key=lambda o: o.total_steps) if shorter else None
 
-    pre = {s.key(): prerequisite(s) for s in specs}
+    pre = {s.key(): prerequisite(i) for i, s in enumerate(specs)}
     placed, held, out = set(), [], []
 
     def place(s: RunSpec) -> None:
