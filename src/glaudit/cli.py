@@ -1,4 +1,9 @@
-"""Command line: ``glaudit fetch | data check | contexts | export-context | score | reproduce``."""
+"""Command line: ``glaudit fetch | data check | contexts | export-context | score | reproduce |
+effects | twin | diagnose``.
+
+Exit codes: 0 success; 2 bad input or usage (a message naming the file, column or value, no
+traceback); 1 a failure of ours or of the solver (a message and where to look); 130
+interrupted (one line; nothing partial is left behind)."""
 from __future__ import annotations
 
 import argparse
@@ -50,8 +55,18 @@ def cmd_contexts(a) -> int:
     from glaudit.data.contract import WindowSpec, list_contexts
     from glaudit.data.store import open_store
 
+    from glaudit.data.contract import all_windows
+    from glaudit.errors import ConfigError
+
+    if a.max_windows < 1:
+        raise ConfigError(f"--max-windows {a.max_windows}: must be at least 1")
     store = open_store(a.source)
-    df = list_contexts(store, a.sources, WindowSpec(max_windows=a.max_windows))
+    if a.all:
+        df = all_windows(store, a.sources)
+    else:
+        df = list_contexts(store, a.sources, WindowSpec(max_windows=a.max_windows))
+    if df.empty:
+        raise ConfigError("no context qualifies in the selected sources")
     if a.json:
         rec = df.assign(start=df["start"].astype(str), end=df["end"].astype(str))
         print(json.dumps(rec.to_dict(orient="records"), indent=1))
@@ -86,6 +101,76 @@ def cmd_score(a) -> int:
     print("mean per timestep:")
     for k, v in scores.mean().items():
         print(f"  {k:22s} {v:+.5f}")
+    return 0
+
+
+def cmd_effects(a) -> int:
+    from glaudit.gap.effects import EFFECTS
+
+    records = [e.record() for e in EFFECTS.values()]
+    if a.json:
+        keys = ("name", "description", "units", "low", "high", "default")
+        print(json.dumps([{k: r[k] for k in keys} | {"kind": r["kind"]} for r in records],
+                         indent=1))
+        return 0
+    print(f"{'effect':22} {'kind':6} {'default':>10} {'low':>10} {'high':>10}  units / description")
+    for r in records:
+        print(f"{r['name']:22} {r['kind']:6} {r['default']:>10.4g} {r['low']:>10.4g} "
+              f"{r['high']:>10.4g}  {r['units']}: {r['description']}")
+    return 0
+
+
+def _load_one_context(a):
+    from glaudit.data.contract import load_context
+    from glaudit.data.store import open_store
+
+    return load_context(open_store(a.source), a.context)
+
+
+def cmd_twin(a) -> int:
+    from glaudit.gap.effects import parse_assignment
+    from glaudit.gap.twin import make_twin, write_twin
+    from glaudit.safeio import output_directory
+
+    values = dict(parse_assignment(x) for x in a.effect or [])
+    ctx = _load_one_context(a)
+    twin, truth = make_twin(ctx, values, noise=a.noise, seed=a.seed)
+    with output_directory(a.out, force=a.force) as tmp:
+        write_twin(twin, truth, tmp)
+    what = ", ".join(f"{k}={v:g}" for k, v in values.items()) or "no effect (null twin)"
+    print(f"wrote twin of {ctx.id} ({what}; noise {a.noise}, seed {a.seed}) to {a.out}")
+    return 0
+
+
+def cmd_diagnose(a) -> int:
+    from glaudit.data.contract import read_context_dir
+    from glaudit.gap import report
+    from glaudit.gap.diagnose import Settings, diagnose
+    from glaudit.gap.effects import names
+    from glaudit.safeio import output_directory
+
+    chosen = tuple(names(a.effects))
+    if a.data:
+        ctx, source, inputs = read_context_dir(a.data), a.data, [a.data]
+    else:
+        ctx, source, inputs = _load_one_context(a), None, []
+    if a.scheduler:
+        import os
+
+        from glaudit.executor import SCHEDULER_ENV
+        os.environ[SCHEDULER_ENV] = a.scheduler
+    with output_directory(a.out, force=a.force, inputs=inputs) as tmp:
+        diag = diagnose(ctx, Settings(effects=chosen, seed=a.seed, n_jobs=a.n_jobs),
+                        source=source)
+        report.write(diag, tmp)
+    v = diag["verdict"]
+    where = v["where"]
+    print(f"{ctx.id}: verdict {v['effect']}; gap largest in {where['channel']} / "
+          f"{where['regime']}; held-out J {diag['heldout_J']['before']:.3f} -> "
+          f"{diag['heldout_J']['after']:.3f} (shrinkage {v['shrinkage']:.1%})")
+    for s in diag["selected"]:
+        print(f"  selected {s['effect']} = {s['magnitude']:.4g} {s['units']}")
+    print(f"wrote {a.out}/diagnosis.json")
     return 0
 
 
@@ -125,7 +210,42 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--json", action="store_true", help="full records as JSON")
     x.add_argument("--sources", nargs="+", help="agc1 agc2 agc3-exp1 agc3-exp2 agc4")
     x.add_argument("--max-windows", type=int, default=1, help="windows per team and policy")
+    x.add_argument("--all", action="store_true", help="every qualifying candidate window "
+                   "(daily stride, overlapping), not only the selected ones")
     x.set_defaults(func=cmd_contexts)
+
+    ef = sub.add_parser("effects", help="the registry of named unmodelled effects")
+    ef.add_argument("--json", action="store_true", help="list of {name, description, units, "
+                    "low, high, default}")
+    ef.set_defaults(func=cmd_effects)
+
+    tw = sub.add_parser("twin", help="a synthetic log of a real context with known effects, "
+                        "as a contract directory")
+    _store_args(tw)
+    tw.add_argument("--context", required=True, metavar="CONTEXT_ID")
+    tw.add_argument("--effect", action="append", metavar="NAME=VALUE",
+                    help="an effect at a magnitude in the units `glaudit effects` lists "
+                    "(repeatable; none = a null twin)")
+    tw.add_argument("--noise", choices=["default", "none"], default="default")
+    tw.add_argument("--seed", type=int, default=0)
+    tw.add_argument("--out", required=True, metavar="DIR")
+    tw.add_argument("--force", action="store_true", help="replace a non-empty --out")
+    tw.set_defaults(func=cmd_twin)
+
+    dg = sub.add_parser("diagnose", help="where the sim-to-real gap lies, which effect causes "
+                        "it, how far it shrinks")
+    _store_args(dg)
+    which = dg.add_mutually_exclusive_group(required=True)
+    which.add_argument("--context", metavar="CONTEXT_ID")
+    which.add_argument("--data", metavar="DIR", help="a contract directory (your own logs, "
+                       "or a twin)")
+    dg.add_argument("--effects", default="all", metavar="all|NAME,...")
+    dg.add_argument("--seed", type=int, default=0, help="bootstrap seed")
+    dg.add_argument("--n-jobs", type=int, default=None, help="parallel workers (default: cores)")
+    dg.add_argument("--scheduler", metavar="ADDRESS", help="fit candidates on a Dask cluster")
+    dg.add_argument("--out", required=True, metavar="DIR")
+    dg.add_argument("--force", action="store_true", help="replace a non-empty --out")
+    dg.set_defaults(func=cmd_diagnose)
 
     e = sub.add_parser("export-context", help="write one context as a contract directory")
     _store_args(e)
@@ -156,11 +276,15 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(levelname)s %(name)s: %(message)s")
     try:
         return a.func(a)
+    except KeyboardInterrupt:
+        print("glaudit: interrupted", file=sys.stderr)
+        return 130
     except GlauditError as exc:
+        from glaudit.gap.diagnose import SolverError
         from glaudit.reproduce import ReproduceError
 
         print(f"glaudit: error: {exc}", file=sys.stderr)
-        return 1 if isinstance(exc, ReproduceError) else 2
+        return 1 if isinstance(exc, (ReproduceError, SolverError)) else 2
 
 
 if __name__ == "__main__":

@@ -28,11 +28,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 import pandas as pd
 
+from glaudit import physics
 from glaudit.data.contract import Context
 from glaudit.errors import ConfigError, DataError
 
@@ -43,7 +44,10 @@ CO2_BAND = 100.0     # ppm below the logged CO2 setpoint at which the proxy valv
 PARAMETERS = {46: "aFlr", 47: "aCov", 48: "hAir", 49: "hGh", 50: "cHecIn", 56: "hVent",
               59: "cDgh", 60: "cLeakage", 61: "cWgh", 108: "pBoil", 109: "phiExtCo2",
               172: "thetaLampMax"}
-BY_NAME = {v: k for k, v in PARAMETERS.items()}
+#: Further GreenLight parameters that named gap effects (``glaudit.gap.effects``) change.
+EFFECT_PARAMETERS = {42: "rSMin", 84: "kThScr", 107: "lPipe", 129: "j25LeafMax",
+                     186: "etaLampCool"}
+BY_NAME = {v: k for k, v in {**PARAMETERS, **EFFECT_PARAMETERS}.items()}
 
 
 @lru_cache(maxsize=1)
@@ -59,7 +63,8 @@ def parameter_vector(overrides: Mapping | None = None) -> np.ndarray:
 
     * pBoil (108) = 130 aFlr and phiExtCo2 (109) = 5 aFlr, unless given themselves;
     * capAir (112) = hAir ρair cpAir, capTop (120) = (hGh − hAir) ρair cpAir,
-      capCo2Air (122) = hAir, capCo2Top (123) = hGh − hAir.
+      capCo2Air (122) = hAir, capCo2Top (123) = hGh − hAir;
+    * when lPipe (107) is given: capPipe (110), aPipe (124) and fCanFlr (125) from it.
     """
     p = default_parameters().copy()
     given = set()
@@ -77,25 +82,17 @@ def parameter_vector(overrides: Mapping | None = None) -> np.ndarray:
     p[120] = (p[49] - p[48]) * p[111] * p[23]
     p[122] = p[48]
     p[123] = p[49] - p[48]
+    if 107 in given:  # pipe length per m² floor: its capacity, surface and view factor follow
+        p[110] = 0.25 * np.pi * p[107] * ((p[105] ** 2 - p[106] ** 2) * p[12] * p[24]
+                                          + p[106] ** 2 * p[13] * p[25])
+        p[124] = np.pi * p[107] * p[105]
+        p[125] = 1 - 0.49 * np.pi * p[107] * p[105]
     return p
 
 
-def _sat_vp(t):
-    return 610.78 * np.exp(17.2694 * t / (t + 238.3))
-
-
-_R, _P_ATM, _M_CO2 = 8.3144598, 101325, 44.01e-3  # J mol-1 K-1, Pa, kg mol-1 (as GreenLight)
-
-
-def ppm_to_mg(t, ppm):
-    """CO2 mole fraction (ppm) to density (mg m-3) at air temperature ``t`` (°C).
-    Plain arithmetic, so it works on NumPy arrays and CasADi symbols alike."""
-    return 1e6 * _P_ATM * _M_CO2 * ppm * 1e-6 / (_R * (t + 273.15))
-
-
-def mg_to_ppm(t, mg):
-    """CO2 density (mg m-3) to mole fraction (ppm) at air temperature ``t`` (°C)."""
-    return mg * _R * (t + 273.15) / (_P_ATM * _M_CO2)
+_sat_vp = physics.saturation_vapour_pressure
+ppm_to_mg = physics.ppm_to_mg
+mg_to_ppm = physics.mg_to_ppm
 
 
 def weather_matrix(ctx: Context) -> np.ndarray:
@@ -172,11 +169,11 @@ def _step_function(dt: float = STEP_S):
     boil_air = HEAT_SP_GAIN * (tg[1] - x[2])
     boil = ca.fmin(1, ca.fmax(0, ca.if_else(tg[2] > 0.5, boil_pipe, boil_air)))
     co2_ppm = mg_to_ppm(x[2], x[0])
-    co2_sp = ca.fmin(1, ca.fmax(0, (tg[3] - co2_ppm) / CO2_BAND)) * (d[0] > 50)
+    co2_sp = ca.fmin(1, ca.fmax(0, (tg[3] - co2_ppm) / CO2_BAND)) * (d[0] > physics.DAY_RADIATION)
     co2 = ca.if_else(tg[4] > 0.5, co2_sp, uo[0])
     u = ca.vertcat(boil, co2, uo[1:])
     xn = F(x0=x, u=u, p=ca.vertcat(d, p))["xf"]
-    return ca.Function("G", [x, uo, tg, d, p], [xn, boil])
+    return ca.Function("G", [x, uo, tg, d, p], [xn, ca.vertcat(boil, co2)])
 
 
 @lru_cache(maxsize=16)
@@ -192,13 +189,34 @@ def warm_up(n: int = 864) -> bool:
 
 
 @dataclass
+class Scenario:
+    """Changes to the replayed greenhouse beyond the parameter overrides of a candidate: what
+    the named gap effects of :mod:`glaudit.gap.effects` are made of.
+
+    * ``params``: GreenLight parameters (index or name → value) used for the integration only;
+      logged actions are still mapped to controls with the candidate's own parameters, so that
+      e.g. a larger CO2 capacity delivers more CO2 for the same logged dose;
+    * ``weather``: functions ``d -> d`` on the (N, 10) disturbance matrix;
+    * ``observe``: functions ``states -> states`` on the 5-min simulated climate before hourly
+      means are taken (sensor offsets and lags: what the logger would have recorded).
+    """
+
+    params: dict = field(default_factory=dict)
+    weather: list[Callable[[np.ndarray], np.ndarray]] = field(default_factory=list)
+    observe: list[Callable[[pd.DataFrame], pd.DataFrame]] = field(default_factory=list)
+
+    def changes_dynamics(self) -> bool:
+        return bool(self.params or self.weather)
+
+
+@dataclass
 class ReplayResult:
     """Simulated indoor climate of one context under one parameter vector."""
 
     context: str
     ok: bool
     error: str = ""
-    states: pd.DataFrame | None = None      # 5-min: t_air, rh_air, co2_air, vp_air, t_pipe, u_boil
+    states: pd.DataFrame | None = None  # 5-min: t_air, rh_air, co2_air, vp_air, t_pipe, u_boil, u_co2
     hourly: pd.DataFrame | None = None
     meta: dict = field(default_factory=dict)
 
@@ -223,13 +241,20 @@ def initial_state(ctx: Context, d0: np.ndarray) -> np.ndarray:
     return x
 
 
-def replay(ctx: Context, overrides: Mapping | None = None) -> ReplayResult:
+def replay(ctx: Context, overrides: Mapping | None = None,
+           scenario: Scenario | None = None) -> ReplayResult:
     """Integrate the context's window open loop in one CasADi call; never raises for solver
-    trouble (returns ``ok=False`` with the reason)."""
-    p = parameter_vector(overrides)
+    trouble (returns ``ok=False`` with the reason). ``scenario`` adds model changes on top of
+    the parameter ``overrides`` (see :class:`Scenario`)."""
+    scenario = scenario or Scenario()
+    p_controls = parameter_vector(overrides)
+    p = parameter_vector({**dict(overrides or {}), **scenario.params}) if scenario.params \
+        else p_controls
     try:
         d = weather_matrix(ctx)
-        u = control_inputs(ctx, p)
+        for change in scenario.weather:
+            d = change(d)
+        u = control_inputs(ctx, p_controls)
         x0 = initial_state(ctx, d[0])
     except DataError as exc:
         return ReplayResult(ctx.id, False, f"input: {exc}")
@@ -250,7 +275,7 @@ def replay(ctx: Context, overrides: Mapping | None = None) -> ReplayResult:
         acc = _window_function(n)
         X, B = acc(x0, u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy().T, targets,
                    d.T, np.tile(p[:, None], (1, n)))
-        X, B = np.asarray(X), np.asarray(B).ravel()
+        X, B = np.asarray(X), np.asarray(B)
     except RuntimeError as exc:
         return ReplayResult(ctx.id, False, f"solver: {str(exc).splitlines()[0][:200]}")
     t_air = X[2]
@@ -260,13 +285,26 @@ def replay(ctx: Context, overrides: Mapping | None = None) -> ReplayResult:
                            "t_air": t_air,
                            "rh_air": np.clip(100 * X[15] / _sat_vp(t_air), 0, 100),
                            "co2_air": mg_to_ppm(t_air, X[0]),
-                           "vp_air": X[15], "t_pipe": X[9], "u_boil": B})
+                           "vp_air": X[15], "t_pipe": X[9], "u_boil": B[0], "u_co2": B[1]})
+    meta = {"boiler_mode": "pipe tracking" if use_pipe else "heating setpoint",
+            "co2_mode": "setpoint tracking" if use_sp else "logged dosing",
+            "co2_capacity_kg_m2_h": float(p[109] / p[46] * 3600 * 1e-6)}
+    return observe(ReplayResult(ctx.id, True, states=states, meta=meta), ctx, scenario.observe)
+
+
+def observe(res: ReplayResult, ctx: Context,
+            changes: list[Callable[[pd.DataFrame], pd.DataFrame]] = ()) -> ReplayResult:
+    """Apply sensor-side changes to a replay's 5-min states and (re)take the hourly means on
+    the context's indoor rows; the input result is left as it is."""
+    if not res.ok:
+        return res
+    states = res.states
+    for change in changes:
+        states = change(states.copy())
     hourly = (states.set_index("time").resample("1h", label="left", closed="left").mean()
               .reindex(pd.DatetimeIndex(ctx.indoor["time"])).reset_index()
               .rename(columns={"index": "time"}))
-    return ReplayResult(ctx.id, True, states=states, hourly=hourly,
-                        meta={"boiler_mode": "pipe tracking" if use_pipe else "heating setpoint",
-                              "co2_mode": "setpoint tracking" if use_sp else "logged dosing"})
+    return ReplayResult(res.context, True, states=states, hourly=hourly, meta=dict(res.meta))
 
 
 def rmse(sim, obs) -> float:

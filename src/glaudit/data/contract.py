@@ -273,6 +273,29 @@ def list_contexts(store: DataStore, sources: list[str] | None = None,
     return pd.DataFrame(rows)
 
 
+def all_windows(store: DataStore, sources: list[str] | None = None,
+                spec: WindowSpec = WindowSpec()) -> pd.DataFrame:
+    """Every qualifying candidate window of every team and policy (daily stride, overlapping),
+    not only the selected ones; ``selected`` marks the windows :func:`list_contexts` picks."""
+    rows = []
+    for source in sources or list(SOURCES):
+        for team in source_teams(store, source):
+            tables = replay_tables(store, source, team)
+            cand = candidate_windows(tables, spec)
+            for policy in POLICIES:
+                picked = set(select_windows(tables, policy, spec).get("start_day", []))
+                for _, w in cand[cand[policy]].iterrows() if len(cand) else []:
+                    rows.append({"id": f"{source}/{team}/d{int(w['start_day']):03d}/{policy}",
+                                 "source": source, "team": team, "crop": tables.crop,
+                                 "policy": policy, "start_day": int(w["start_day"]),
+                                 "start": w["start"], "end": w["end"],
+                                 "rows_fraction": w[f"rows_fraction_{policy}"],
+                                 "boiler_support": w["boiler_support"],
+                                 "co2_support": w["co2_support"],
+                                 "selected": int(w["start_day"]) in picked})
+    return pd.DataFrame(rows)
+
+
 def load_context(store: DataStore, cid: str, spec: WindowSpec = WindowSpec()) -> Context:
     """Build the context named by ``cid`` from the store."""
     source, team, day, policy = parse_context_id(cid)
@@ -387,5 +410,5 @@ def context_summary(ctx: Context) -> dict:
 
 
 __all__ = ["WindowSpec", "ReplayTables", "Context", "replay_tables", "candidate_windows",
-           "select_windows", "make_context", "list_contexts", "load_context",
+           "select_windows", "make_context", "list_contexts", "all_windows", "load_context",
            "read_context_dir", "write_context_dir", "parse_context_id", "asdict"]

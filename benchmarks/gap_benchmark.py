@@ -1,0 +1,305 @@
+"""Withheld-effect validation of the gap diagnosis (artifact ``gap:benchmark``).
+
+Twins of real AGC contexts carry known effects that the diagnosis is not told about; the
+benchmark reports how often it names the right one, finds the right cell, recovers the
+magnitude and predicts the shrinkage that the true effect at its true magnitude gives (the
+oracle), and how it behaves on null twins and on twins whose effect lies outside the library.
+
+Split (fixed before the reported run; thresholds of ``glaudit.gap.diagnose.Settings`` were
+set on the tuning cases only):
+
+* **tuning**: edition 3 (``agc3-exp1/Reference/d001/impute``): every effect at 0.6 of the way
+  from its default to its farther bound, two pairs, three null twins, three out-of-library
+  twins, noise seeds 1000+;
+* **reported**: editions 2 and 4 (``agc2/Reference/d001/impute``,
+  ``agc4/Trigger/d001/impute``): every effect at 0.4 and 0.8 on both, three pairs, three null
+  and three out-of-library twins on each, noise seeds from 1.
+
+Each case's result is cached under ``build/gap_benchmark/`` by a hash of the case, the
+settings and the source of the replay and the gap engine, so an interrupted run resumes.
+
+    GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_benchmark.py --split reported
+
+Last lines: ``top-1 accuracy``, ``where accuracy``, ``null false positives``,
+``out-of-library attributed``, ``seconds per diagnosis``.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from glaudit import paths
+from glaudit import replay as R
+from glaudit.data.contract import load_context
+from glaudit.data.store import open_store
+from glaudit.gap import cells as C
+from glaudit.gap import effects as E
+from glaudit.gap.diagnose import Settings, diagnose
+from glaudit.gap.twin import make_twin
+
+TUNING_CONTEXTS = ("agc3-exp1/Reference/d001/impute",)
+REPORTED_CONTEXTS = ("agc2/Reference/d001/impute", "agc4/Trigger/d001/impute")
+TUNING_PAIRS = (("vent_discharge", "sensor_offset_co2"), ("lamp_power", "sensor_lag_t"))
+REPORTED_PAIRS = (("leakage", "sensor_offset_rh"), ("cover_heat_transfer", "sensor_lag_co2"),
+                  ("co2_injection", "crop_transpiration"))
+OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
+    "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
+                1.5, 2.0),
+    "night_humidity": ("humidity source 01:00-05:00 (e.g. night misting), added to the log",
+                       "rh_air", 6.0, 8.0),
+    "evening_co2": ("CO2 source 18:00-22:00 not in the logged dosing, added to the log",
+                    "co2_air", 150.0, 200.0),
+}
+
+
+@dataclass(frozen=True)
+class Case:
+    split: str
+    context: str
+    kind: str                 # single | pair | null | ool
+    effects: tuple = ()       # ((name, magnitude), ...)
+    ool: str = ""             # out-of-library change
+    amplitude: float = 0.0
+    seed: int = 0
+
+    def key(self, settings: Settings) -> str:
+        blob = json.dumps({"case": asdict(self), "settings": asdict(settings),
+                           "code": code_hash()}, sort_keys=True, default=str)
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    @property
+    def label(self) -> str:
+        if self.kind == "null":
+            return "null"
+        if self.kind == "ool":
+            return f"out-of-library:{self.ool}"
+        return "+".join(n for n, _ in self.effects)
+
+
+def code_hash() -> str:
+    h = hashlib.sha256()
+    src = paths.ROOT / "src" / "glaudit"
+    for p in sorted([src / "replay.py", src / "physics.py", *sorted((src / "gap").glob("*.py"))]):
+        h.update(p.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def cases(split: str) -> list[Case]:
+    out = []
+    seed = 1000 if split == "tuning" else 1
+    contexts = TUNING_CONTEXTS if split == "tuning" else REPORTED_CONTEXTS
+    fractions = (0.6,) if split == "tuning" else (0.4, 0.8)
+    pairs = TUNING_PAIRS if split == "tuning" else REPORTED_PAIRS
+    for ctx in contexts:
+        for name, e in E.EFFECTS.items():
+            for f in fractions:
+                out.append(Case(split, ctx, "single", ((name, e.toward_bound(f)),), seed=seed))
+                seed += 1
+        for a, b in pairs:
+            out.append(Case(split, ctx, "pair", ((a, E.get(a).toward_bound(0.6)),
+                                                 (b, E.get(b).toward_bound(0.6))), seed=seed))
+            seed += 1
+        for _ in range(3):
+            out.append(Case(split, ctx, "null", seed=seed))
+            seed += 1
+        for name, (_, _, amp_t, amp_r) in OUT_OF_LIBRARY.items():
+            out.append(Case(split, ctx, "ool", ool=name,
+                            amplitude=amp_t if split == "tuning" else amp_r, seed=seed))
+            seed += 1
+    return out
+
+
+def log_change(case: Case):
+    if case.kind != "ool":
+        return None
+    _, channel, _, _ = OUT_OF_LIBRARY[case.ool]
+    amp = case.amplitude
+
+    def change(indoor: pd.DataFrame) -> pd.DataFrame:
+        t = pd.DatetimeIndex(indoor["time"])
+        hour = t.hour.to_numpy()
+        if case.ool == "drift_t":
+            add = amp * (t - t[0]).total_seconds().to_numpy() / (t[-1] - t[0]).total_seconds()
+        elif case.ool == "night_humidity":
+            add = np.where((hour >= 1) & (hour < 5), amp, 0.0)
+        else:
+            add = np.where((hour >= 18) & (hour < 22), amp, 0.0)
+        indoor[channel] = indoor[channel].to_numpy(float) + add
+        return indoor
+    return change
+
+
+def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
+    target = cache / f"{case.key(settings)}.json"
+    if target.is_file():
+        return json.loads(target.read_text())
+    ctx = load_context(store, case.context)
+    truth = dict(case.effects)
+    twin, _ = make_twin(ctx, truth, noise="default", seed=case.seed,
+                        log_change=log_change(case), log_change_note=case.ool)
+    t0 = time.perf_counter()
+    diag = diagnose(twin, settings, progress=False)
+    seconds = time.perf_counter() - t0
+    fr = C.frame(twin, settings.block_hours)
+    # oracle: the true effects at their true magnitudes (library cases), judged on the twin
+    oracle_res = R.replay(ctx, scenario=E.scenario(truth))
+    oracle_sim = C.simulated(oracle_res.hourly)
+    j_before = diag["heldout_J"]["before"]
+    j_oracle = C.objective(fr, oracle_sim, "heldout")["J"]
+    base_sim = C.simulated(R.replay(ctx).hourly)
+    noise_free, _ = make_twin(ctx, truth, noise="none", log_change=log_change(case))
+    fr_clean = C.frame(noise_free, settings.block_hours)
+    oracle_where = C.where(C.cell_table(fr_clean, base_sim, fr_clean.rows("all"), n_boot=10))
+    verdict = diag["verdict"]
+    selected = {s["effect"]: s["magnitude"] for s in diag["selected"]}
+    rel_err = {}
+    for name, m in truth.items():
+        if name in selected and m != 0:
+            rel_err[name] = abs(selected[name] - m) / abs(m)
+    row = {"split": case.split, "context": case.context, "kind": case.kind, "label": case.label,
+           "truth": truth, "ool": case.ool, "seed": case.seed, "verdict": verdict["effect"],
+           "selected": selected,
+           "top1": verdict["effect"] in truth if case.kind in ("single", "pair") else None,
+           "where": verdict["where"], "oracle_where": oracle_where,
+           "where_ok": (verdict["where"] == oracle_where) if case.kind in ("single", "pair")
+           else None,
+           "magnitude_rel_error": rel_err,
+           "predicted_shrinkage": verdict["shrinkage"],
+           "oracle_shrinkage": 1 - j_oracle / j_before if case.kind != "ool" else None,
+           "heldout_J_before": j_before, "J_noise": diag["noise"]["J_noise"],
+           "any_supported": any(c["supported"] for c in diag["candidates"]),
+           "top_candidate": diag["candidates"][0]["effect"], "seconds": seconds}
+    cache.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_suffix(".part")
+    tmp.write_text(json.dumps(row, indent=1, default=float) + "\n")
+    tmp.replace(target)
+    return row
+
+
+def summarise(rows: list[dict], settings: Settings) -> dict:
+    df = pd.DataFrame(rows)
+    lib = df[df.kind.isin(["single", "pair"])]
+    detectable = lib[(lib.oracle_shrinkage >= settings.min_shrinkage)
+                     & (lib.heldout_J_before > settings.none_factor * lib.J_noise)]
+    null, ool = df[df.kind == "null"], df[df.kind == "ool"]
+    errs = [v for d in lib.magnitude_rel_error for v in d.values()]
+    diff = (lib.predicted_shrinkage - lib.oracle_shrinkage).abs()
+    hit = lib[lib.top1.astype(bool)]
+    diff_hit = (hit.predicted_shrinkage - hit.oracle_shrinkage).abs()
+    return {"cases": len(df), "library_cases": len(lib),
+            "top1_accuracy": float(lib.top1.astype(bool).mean()) if len(lib) else np.nan,
+            "where_accuracy": float(lib.where_ok.astype(bool).mean()) if len(lib) else np.nan,
+            "where_channel_accuracy": float(np.mean([w["channel"] == o["channel"] for w, o in
+                                                     zip(lib["where"], lib.oracle_where)])),
+            "detectable_cases": len(detectable),
+            "top1_accuracy_detectable": float(detectable.top1.astype(bool).mean())
+            if len(detectable) else np.nan,
+            "magnitude_rel_error_median": float(np.median(errs)) if errs else np.nan,
+            "shrinkage_abs_diff_median_pp": float(100 * diff.median()),
+            "shrinkage_within_10pp": float((diff <= 0.10).mean()),
+            "shrinkage_within_10pp_when_named": float((diff_hit <= 0.10).mean())
+            if len(hit) else np.nan,
+            "null_false_positives": int(null.any_supported.sum()), "null_cases": len(null),
+            "ool_attributed": int((~ool.verdict.isin(["none", "unexplained"])).sum()),
+            "ool_cases": len(ool), "ool_unexplained_rate":
+                float((ool.verdict == "unexplained").mean()) if len(ool) else np.nan,
+            "seconds_per_diagnosis": float(df.seconds.mean())}
+
+
+def confusion(rows: list[dict]) -> pd.DataFrame:
+    df = pd.DataFrame(rows)
+    df = df[df.kind != "pair"]
+    truth = np.where(df.kind == "ool", "out-of-library", df.label)
+    order = list(E.EFFECTS) + ["null", "out-of-library"]
+    cols = list(E.EFFECTS) + ["none", "unexplained"]
+    return pd.crosstab(pd.Series(truth, name="true"), pd.Series(df.verdict.to_numpy(),
+                                                                 name="verdict")).reindex(
+        index=[o for o in order if o in set(truth)], columns=cols, fill_value=0)
+
+
+def confusion_figure(cm: pd.DataFrame, title: str):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8.5, 6.5))
+    ax.imshow(cm.to_numpy(), cmap="Blues", vmin=0)
+    ax.set_xticks(range(cm.shape[1]), cm.columns, rotation=70, ha="right", fontsize=7)
+    ax.set_yticks(range(cm.shape[0]), cm.index, fontsize=7)
+    for i in range(cm.shape[0]):
+        for j in range(cm.shape[1]):
+            if cm.iat[i, j]:
+                ax.text(j, i, str(cm.iat[i, j]), ha="center", va="center", fontsize=7,
+                        color="white" if cm.iat[i, j] > cm.to_numpy().max() / 2 else "black")
+    ax.set_xlabel("verdict of the diagnosis (cases)")
+    ax.set_ylabel("withheld effect of the twin")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def main() -> None:
+    from tqdm import tqdm
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--split", choices=["tuning", "reported"], default="reported")
+    ap.add_argument("--max-cases", type=int, default=None, help="the first N cases only")
+    ap.add_argument("--n-jobs", type=int, default=2)
+    ap.add_argument("--cache", default=str(paths.BUILD / "gap_benchmark"))
+    ap.add_argument("--no-artifacts", action="store_true",
+                    help="print only; do not write tables/ and figures/")
+    a = ap.parse_args()
+    settings = Settings(n_jobs=a.n_jobs)
+    store = open_store()
+    todo = cases(a.split)[:a.max_cases]
+    rows = [run_case(c, store, settings, Path(a.cache) / a.split)
+            for c in tqdm(todo, desc=f"{a.split} cases")]
+    s = summarise(rows, settings)
+    ctx = load_context(store, todo[0].context)
+    R.replay(ctx)
+    t = time.perf_counter()
+    R.replay(ctx)
+    replay_s = time.perf_counter() - t
+    if not a.no_artifacts and a.max_cases is None:
+        from glaudit.reproduce import Artifacts
+
+        name = "gap_benchmark" if a.split == "reported" else "gap_benchmark_tuning"
+        aid = "gap:benchmark" if a.split == "reported" else "gap:benchmark_tuning"
+        art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper")
+        table = pd.DataFrame(rows).assign(
+            truth=lambda d: d.truth.map(lambda t: ";".join(f"{k}={v:.4g}" for k, v in t.items())),
+            selected=lambda d: d.selected.map(lambda t: ";".join(f"{k}={v:.4g}"
+                                                                for k, v in t.items())),
+            where=lambda d: d["where"].map(lambda w: f"{w['channel']}/{w['regime']}"),
+            oracle_where=lambda d: d.oracle_where.map(lambda w: f"{w['channel']}/{w['regime']}"),
+            magnitude_rel_error=lambda d: d.magnitude_rel_error.map(
+                lambda t: ";".join(f"{k}={v:.3f}" for k, v in t.items())))
+        art.table(table, aid, name, caption="Withheld-effect validation of the gap diagnosis")
+        summary = pd.DataFrame([{"metric": k, "value": v} for k, v in
+                                {**s, "replay_seconds": replay_s}.items()])
+        art.table(summary, aid, f"{name}_summary", float_format="%.4f")
+        cm = confusion(rows)
+        fig = confusion_figure(cm, f"gap diagnosis on {a.split} twins: top-1 "
+                                   f"{s['top1_accuracy']:.2f}, null FP "
+                                   f"{s['null_false_positives']}/{s['null_cases']}, "
+                                   f"out-of-library attributed {s['ool_attributed']}/"
+                                   f"{s['ool_cases']}")
+        art.figure(fig, aid, f"{name}_confusion")
+    for k, v in s.items():
+        print(f"{k}: {v}")
+    print(f"one plain replay: {replay_s:.2f} s; "
+          f"diagnosis / replay: {s['seconds_per_diagnosis'] / replay_s:.0f}x")
+    print(f"top-1 accuracy: {s['top1_accuracy']:.2f}")
+    print(f"where accuracy: {s['where_accuracy']:.2f}")
+    print(f"null false positives: {s['null_false_positives']}/{s['null_cases']}")
+    print(f"out-of-library attributed: {s['ool_attributed']}/{s['ool_cases']}")
+    print(f"seconds per diagnosis: {s['seconds_per_diagnosis']:.0f}")
+
+
+if __name__ == "__main__":
+    main()

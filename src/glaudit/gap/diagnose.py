@@ -1,0 +1,437 @@
+"""Sim-to-real gap diagnosis of one context: where the gap lies, which named effect causes it,
+and how far the held-out gap shrinks once it is added.
+
+The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
+``benchmarks/gap_benchmark.py`` before its reported run):
+
+1. **Where.** Replay the logged actions through default GreenLight; hourly residuals
+   (simulated − logged) are split into channel × regime cells (:mod:`glaudit.gap.cells`) with
+   block-bootstrap CIs; per channel the MSE is split into bias, amplitude and phase. The
+   replay's own input tracking (pipe temperature, CO2 dosing) is reported apart.
+2. **Which.** Every candidate effect's magnitude is fitted on the *scoring* half (bounded scalar
+   optimisation, ``scipy.optimize.minimize_scalar``, in the effect's fitting coordinate) and
+   judged on the *held-out* half: shrinkage = 1 − J_after / J_before with a block-bootstrap CI,
+   per cell too, and the cosine similarity of its sensitivity pattern over the cells with the
+   observed gap. The top candidate is *supported* when the held-out gap exceeds measurement
+   noise (J_before > ``none_factor`` × J_noise), its shrinkage CI excludes zero, its shrinkage
+   is at least ``min_shrinkage`` and it beats the runner-up by ``margin`` — or, when it does not,
+   the runner-up adds a significant further shrinkage on top of it (the two are complementary,
+   not alternatives). Greedy forward selection then adds effects (each new one fitted with the
+   selected ones, then all refitted by one coordinate sweep) while the held-out J still falls
+   by at least ``min_step_gain`` with a CI excluding zero.
+3. **How far.** Held-out J before and after, per channel and per cell. The verdict names the
+   first selected effect when the selection removes at least ``explained_min`` of the held-out
+   gap above noise, (J_before − J_after) / (J_before − J_noise); otherwise it is
+   ``unexplained`` (the candidates still say what each would remove), and ``none`` when nothing
+   is supported and the gap is within measurement noise.
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+
+from glaudit import replay as R
+from glaudit.data.contract import Context
+from glaudit.errors import DataError, GlauditError
+from glaudit.gap import cells as C
+from glaudit.gap import effects as E
+from glaudit.gap.noise import noise_j, noise_sd
+
+PENALTY = 1e3  # objective of a candidate whose replay failed (counted, never fatal)
+
+
+class SolverError(GlauditError):
+    """The replay of the context itself failed; nothing can be diagnosed."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Every choice of the diagnosis (recorded in ``diagnosis.json``)."""
+
+    effects: tuple = ()           # () = the whole library
+    seed: int = 0
+    block_hours: int = 6          # bootstrap block: contiguous hours
+    n_boot: int = 1000
+    level: float = 0.95
+    fit_xatol: float = 0.01       # in the 0..1 fitting coordinate
+    min_shrinkage: float = 0.05   # held-out shrinkage of a supported effect
+    margin: float = 0.02          # over the runner-up's shrinkage
+    min_step_gain: float = 0.05   # further held-out shrinkage per added effect (of J_before)
+    none_factor: float = 1.5      # gap within noise: J_before <= none_factor * J_noise
+    explained_min: float = 0.5    # share of the above-noise gap the selection must remove
+    max_effects: int = 3
+    pool: int = 4                 # candidates tried at each forward step
+    min_half_hours: int = 12      # valid hourly rows per half and channel
+    n_jobs: int | None = None
+
+
+# ----------------------------------------------------------------- evaluation (in workers)
+_RAW: dict = {}
+
+
+def fingerprint(ctx: Context) -> str:
+    """Hash of what a replay depends on (weather and actions), for per-process caching."""
+    h = hashlib.sha256()
+    for f in (ctx.weather, ctx.actions):
+        h.update(pd.util.hash_pandas_object(f, index=False).to_numpy().tobytes())
+    return h.hexdigest()[:16]
+
+
+def _split(values: dict) -> tuple[dict, dict]:
+    model = {k: v for k, v in values.items() if E.get(k).kind == "model"}
+    return model, {k: v for k, v in values.items() if k not in model}
+
+
+def evaluate(ctx: Context, fp: str, values: dict) -> R.ReplayResult:
+    """Replay with effects at magnitudes; model effects are integrated once per distinct set
+    (cached in the process), sensor effects applied to that replay's states."""
+    model, sensor = _split(values)
+    key = (fp, tuple(sorted(model.items())))
+    raw = _RAW.get(key)
+    if raw is None:
+        raw = R.replay(ctx, scenario=E.scenario(model))
+        if len(_RAW) > 256:
+            _RAW.clear()
+        _RAW[key] = raw
+    if not sensor or not raw.ok:
+        return raw
+    return R.observe(raw, ctx, E.scenario(sensor).observe)
+
+
+def _fit(ctx, fp, fr, name, fixed, settings) -> tuple[float, float, int, int]:
+    """Fit one effect's magnitude on the scoring half with ``fixed`` effects held."""
+    from scipy.optimize import minimize_scalar
+
+    e = E.get(name)
+    fails = [0]
+
+    def score(value: float) -> float:
+        res = evaluate(ctx, fp, {**fixed, name: value})
+        if not res.ok:
+            fails[0] += 1
+            return PENALTY
+        j = C.objective(fr, C.simulated(res.hourly), "scoring")["J"]
+        return j if np.isfinite(j) else PENALTY
+
+    r = minimize_scalar(lambda z: score(e.from_unit(z)), bounds=(0.0, 1.0), method="bounded",
+                        options={"xatol": settings.fit_xatol})
+    best, j_best = e.from_unit(r.x), float(r.fun)
+    j0 = score(e.default)
+    if j0 <= j_best:
+        best, j_best = e.default, j0
+    return float(best), j_best, int(r.nfev) + 1, fails[0]
+
+
+def fit_task(ctx: Context, fp: str, new: str, selected: dict, settings: Settings) -> dict:
+    """Fit ``new`` with the ``selected`` effects held, then refit each selected one with the
+    others held (one coordinate sweep). Returns the magnitudes and the simulated hourly
+    channels."""
+    fr = C.frame(ctx, settings.block_hours)
+    values = dict(selected)
+    v, j, nfev, fails = _fit(ctx, fp, fr, new, values, settings)
+    values[new] = v
+    for name in selected:
+        others = {k: x for k, x in values.items() if k != name}
+        v, j, n2, f2 = _fit(ctx, fp, fr, name, others, settings)
+        values[name] = v
+        nfev, fails = nfev + n2, fails + f2
+    res = evaluate(ctx, fp, values)
+    return {"effect": new, "values": values, "scoring_J": j, "evaluations": nfev,
+            "failures": fails, "ok": res.ok,
+            "sim": C.simulated(res.hourly) if res.ok else None}
+
+
+# ----------------------------------------------------------------- judging (main process)
+def check_splittable(ctx: Context, fr: C.Frame, settings: Settings, source=None) -> None:
+    """A window too short to split into scoring and held-out halves is refused."""
+    for half in ("scoring", "heldout"):
+        rows = fr.rows(half)
+        for c in C.J_CHANNELS:
+            n = int((rows & fr.valid[c]).sum())
+            if n < settings.min_half_hours:
+                raise DataError(source or ctx.id,
+                                f"window too short to split: the {half} half has {n} valid "
+                                f"hourly rows of {c} (at least {settings.min_half_hours} needed "
+                                f"per half; split at {ctx.split_time})", column=c)
+        if len(np.unique(fr.block[rows])) < 2:
+            raise DataError(source or ctx.id, f"window too short to split: the {half} half spans "
+                            f"fewer than two {settings.block_hours}-hour bootstrap blocks")
+
+
+def _diff(a: dict, b: dict) -> dict:
+    return {c: a[c] - b[c] for c in C.J_CHANNELS}
+
+
+def similarity(fr: C.Frame, sim_effect: dict, sim_base: dict) -> float:
+    """Cosine similarity over the cells of the effect's change to the simulation and the
+    observed gap (log − simulation): 1 = the effect moves the simulation exactly where, and in
+    the direction, the log lies."""
+    rows = fr.rows("all")
+    a = C.cell_means(fr, _diff(sim_effect, sim_base), rows)
+    b = C.cell_means(fr, _diff(fr.obs, sim_base), rows)
+    na, nb = np.linalg.norm(a), np.linalg.norm(b)
+    return float(a @ b / (na * nb)) if na > 0 and nb > 0 else 0.0
+
+
+def cell_shrinkage(fr: C.Frame, before: dict, after: dict, weights: np.ndarray,
+                   level: float) -> pd.DataFrame:
+    """Held-out RMSE per (J channel, regime) before and after, the shrinkage
+    1 − RMSE_after / RMSE_before and its block-bootstrap CI."""
+    rows = fr.heldout
+    blocks = np.unique(fr.block[rows])
+    index = {b: i for i, b in enumerate(blocks)}
+    q = (1 - level) / 2
+    out = []
+    for c in C.J_CHANNELS:
+        m = rows & fr.valid[c] & np.isfinite(before[c]) & np.isfinite(after[c])
+        eb = (before[c] - fr.obs[c]) ** 2
+        ea = (after[c] - fr.obs[c]) ** 2
+        for label, (_, mk) in fr.regimes.items():
+            sel = m & mk
+            n = int(sel.sum())
+            if n == 0:
+                continue
+            bi = np.array([index[b] for b in fr.block[sel]])
+            sb, sa = np.zeros(len(blocks)), np.zeros(len(blocks))
+            np.add.at(sb, bi, eb[sel])
+            np.add.at(sa, bi, ea[sel])
+            point = 1 - np.sqrt(sa.sum() / sb.sum()) if sb.sum() > 0 else np.nan
+            with np.errstate(invalid="ignore", divide="ignore"):
+                boot = 1 - np.sqrt((weights @ sa) / (weights @ sb))
+            boot = boot[np.isfinite(boot)]
+            lo, hi = np.quantile(boot, [q, 1 - q]) if len(boot) else (np.nan, np.nan)
+            out.append({"channel": c, "regime": label, "n": n,
+                        "rmse_before": float(np.sqrt(eb[sel].mean())),
+                        "rmse_after": float(np.sqrt(ea[sel].mean())),
+                        "shrinkage": float(point), "ci_low": float(lo), "ci_high": float(hi)})
+    return pd.DataFrame(out)
+
+
+@dataclass
+class _Judged:
+    effect: str
+    values: dict
+    sim: dict | None
+    heldout_J: float
+    shrinkage: float
+    ci_low: float
+    ci_high: float
+    similarity: float
+    evaluations: int
+    failures: int
+    supported: bool = False
+    cells: list = field(default_factory=list)
+
+
+def _judge(fr, fit, base_sse, sim_base, weights, hob, settings) -> _Judged:
+    if not fit["ok"]:
+        return _Judged(fit["effect"], fit["values"], None, np.nan, np.nan, np.nan, np.nan, 0.0,
+                       fit["evaluations"], fit["failures"] + 1)
+    sim = fit["sim"]
+    after = C.block_sse(fr, sim, fr.heldout)
+    point, lo, hi = C.shrinkage_ci(base_sse, after, weights, hob, settings.level)
+    return _Judged(fit["effect"], fit["values"], sim, C.objective(fr, sim, "heldout")["J"],
+                   point, lo, hi, similarity(fr, sim, sim_base), fit["evaluations"],
+                   fit["failures"])
+
+
+def _passes(c: _Judged, gap_ok: bool, settings: Settings) -> bool:
+    return bool(gap_ok and np.isfinite(c.ci_low) and c.ci_low > 0
+                and c.shrinkage >= settings.min_shrinkage)
+
+
+def _forward_step(ctx, fp, fr, selected: dict, pool: list[str], current_sse, weights, hob,
+                  settings, progress, j_before):
+    """Try each of ``pool`` on top of ``selected``; the best one if its further held-out
+    shrinkage has a CI excluding zero and removes at least ``min_step_gain`` of J_before."""
+    from glaudit.executor import parallel_map
+
+    fits = parallel_map(fit_task, [(ctx, fp, n, selected, settings) for n in pool],
+                        n_jobs=settings.n_jobs, desc=f"step {len(selected) + 1}",
+                        progress=progress)
+    best = None
+    for f in fits:
+        if not f["ok"]:
+            continue
+        after = C.block_sse(fr, f["sim"], fr.heldout)
+        point, lo, hi = C.shrinkage_ci(current_sse, after, weights, hob, settings.level)
+        if best is None or point > best[1]:
+            best = (f, point, lo, hi)
+    if best is None:
+        return None
+    j_cur = float(C.j_from_sse(current_sse[0][hob].sum(0), current_sse[1][hob].sum(0)))
+    gain = best[1] * j_cur / j_before  # the step's held-out J reduction as a share of J_before
+    if best[2] > 0 and gain >= settings.min_step_gain:
+        return best
+    return None
+
+
+def input_tracking(ctx: Context, res: R.ReplayResult) -> list[dict]:
+    """How well the replay reproduces the logged inputs that drive it (hourly, valid rows)."""
+    out = []
+    h, a = res.hourly, ctx.actions
+    valid = a["valid"].to_numpy(bool) if "valid" in a else np.ones(len(a), bool)
+
+    def row(name, units, sim, log, note):
+        m = valid & np.isfinite(sim) & np.isfinite(log)
+        if not m.any():
+            return
+        r = sim[m] - log[m]
+        out.append({"input": name, "units": units, "n": int(m.sum()), "bias": float(r.mean()),
+                    "rmse": float(np.sqrt((r ** 2).mean())), "note": note})
+
+    if "t_pipe" in a and a["t_pipe"].notna().any():
+        row("t_pipe", "°C", h["t_pipe"].to_numpy(float), a["t_pipe"].to_numpy(float),
+            "replayed pipe temperature (boiler tracking rule) vs logged")
+    if "co2_dos" in a and a["co2_dos"].notna().any():
+        cap = res.meta.get("co2_capacity_kg_m2_h", np.nan)
+        row("co2_dos", "kg m-2 h-1", h["u_co2"].to_numpy(float) * cap,
+            a["co2_dos"].to_numpy(float), "delivered CO2 dose (valve x capacity) vs logged")
+    return out
+
+
+def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = True,
+             source=None) -> dict:
+    """Diagnose one context; returns the content of ``diagnosis.json`` (see module doc)."""
+    from glaudit.executor import parallel_map
+
+    chosen = E.names(list(settings.effects) or "all")
+    settings = replace(settings, effects=tuple(chosen))
+    fr = C.frame(ctx, settings.block_hours)
+    check_splittable(ctx, fr, settings, source)
+    fp = fingerprint(ctx)
+    base = evaluate(ctx, fp, {})
+    if not base.ok:
+        raise SolverError(f"{source or ctx.id}: the replay with default GreenLight failed "
+                          f"({base.error}); nothing to diagnose")
+    sim0 = C.simulated(base.hourly)
+    noise = noise_sd(ctx.indoor)
+    j_noise = noise_j(noise)
+    gap_map = C.cell_table(fr, sim0, fr.rows("all"), n_boot=settings.n_boot,
+                           seed=settings.seed, level=settings.level)
+    hob = np.unique(fr.block[fr.heldout])
+    weights = C.bootstrap_weights(len(hob), settings.n_boot, settings.seed + 1)
+    base_sse = C.block_sse(fr, sim0, fr.heldout)
+    j_before = C.objective(fr, sim0, "heldout")["J"]
+    gap_ok = j_before > settings.none_factor * j_noise
+
+    fits = parallel_map(fit_task, [(ctx, fp, n, {}, settings) for n in chosen],
+                        n_jobs=settings.n_jobs, desc="candidate effects", progress=progress)
+    judged = [_judge(fr, f, base_sse, sim0, weights, hob, settings) for f in fits]
+    judged.sort(key=lambda c: (-c.shrinkage if np.isfinite(c.shrinkage) else np.inf, c.effect))
+
+    selected: dict = {}
+    support_note = "no candidate passes (gap within noise, CI includes zero or shrinkage small)"
+    current_sim, current_sse = sim0, base_sse
+    top = judged[0]
+    runner = judged[1] if len(judged) > 1 else None
+    if _passes(top, gap_ok, settings):
+        if runner is None or not np.isfinite(runner.shrinkage) or \
+                top.shrinkage - runner.shrinkage >= settings.margin:
+            selected = dict(top.values)
+            current_sim = top.sim
+            support_note = "beats the runner-up by the margin"
+        else:
+            step = _forward_step(ctx, fp, fr, dict(top.values), [runner.effect], base_sse,
+                                 weights, hob, settings, progress, j_before)
+            if step is not None and runner.effect in step[0]["values"]:
+                selected = dict(step[0]["values"])
+                current_sim = step[0]["sim"]
+                support_note = (f"within the margin of {runner.effect}, but the two are "
+                                "complementary (the pair shrinks the held-out gap further)")
+            else:
+                support_note = (f"ambiguous: within {settings.margin} of {runner.effect} and "
+                                "not complementary to it")
+        if selected:
+            current_sse = C.block_sse(fr, current_sim, fr.heldout)
+            while len(selected) < settings.max_effects:
+                j_cur = float(C.j_from_sse(current_sse[0].sum(0), current_sse[1].sum(0)))
+                if j_cur <= settings.none_factor * j_noise:
+                    break  # what is left is within measurement noise
+                pool = [c.effect for c in judged if c.effect not in selected
+                        and np.isfinite(c.shrinkage) and c.shrinkage > 0][:settings.pool]
+                if not pool:
+                    break
+                step = _forward_step(ctx, fp, fr, selected, pool, current_sse, weights, hob,
+                                     settings, progress, j_before)
+                if step is None:
+                    break
+                selected = dict(step[0]["values"])
+                current_sim = step[0]["sim"]
+                current_sse = C.block_sse(fr, current_sim, fr.heldout)
+    for c in judged:
+        c.supported = c.effect in selected
+
+    j_after = C.objective(fr, current_sim, "heldout")["J"]
+    explained = (j_before - j_after) / (j_before - j_noise) if j_before > j_noise else 0.0
+    where = C.where(gap_map)
+    if not selected:
+        verdict_effect = "none" if not gap_ok else "unexplained"
+    elif explained >= settings.explained_min:
+        verdict_effect = next(iter(selected))
+    else:
+        verdict_effect = "unexplained"
+    shrink = 1.0 - j_after / j_before if j_before > 0 else 0.0
+    cell_rows = cell_shrinkage(fr, sim0, current_sim, weights, settings.level)
+    ch_before = C.objective(fr, sim0, "heldout")
+    ch_after = C.objective(fr, current_sim, "heldout")
+    candidates = []
+    for rank, c in enumerate(judged, 1):
+        e = E.get(c.effect)
+        top_cells = []
+        if c.sim is not None:
+            cs = cell_shrinkage(fr, sim0, c.sim, weights, settings.level)
+            cs = cs[cs["regime"] != C.ALL].sort_values("shrinkage", ascending=False).head(3)
+            top_cells = cs[["channel", "regime", "shrinkage", "ci_low", "ci_high"]].to_dict(
+                "records")
+        candidates.append({"rank": rank, "effect": c.effect, "units": e.units,
+                           "magnitude": c.values.get(c.effect), "default": e.default,
+                           "heldout_J": c.heldout_J, "heldout_shrinkage": c.shrinkage,
+                           "ci_low": c.ci_low, "ci_high": c.ci_high,
+                           "signature_similarity": c.similarity, "supported": c.supported,
+                           "evaluations": c.evaluations, "solver_failures": c.failures,
+                           "best_cells": top_cells})
+    return {
+        "context": ctx.id,
+        "window": {"start": str(fr.time[0]), "end": str(fr.time[-1]),
+                   "split_time": str(ctx.split_time), "hours": len(fr.time)},
+        "gap_map": gap_map.to_dict("records"),
+        "channels": C.decomposition(fr, sim0, fr.rows("all")).to_dict("records"),
+        "input_tracking": input_tracking(ctx, base),
+        "noise": {"sd": noise, "J_noise": j_noise,
+                  "gap_exceeds_noise": bool(gap_ok)},
+        "candidates": candidates,
+        "selected": [{"effect": k, "magnitude": v, "units": E.get(k).units}
+                     for k, v in selected.items()],
+        "support": support_note,
+        "verdict": {"effect": verdict_effect, "where": where, "shrinkage": shrink,
+                    "explained_above_noise": explained},
+        "heldout_J": {"before": j_before, "after": j_after},
+        "shrinkage": {"channels": [{"channel": c, "rmse_before": ch_before[f"rmse_{c.split('_')[0]}"],
+                                    "rmse_after": ch_after[f"rmse_{c.split('_')[0]}"]}
+                                   for c in C.J_CHANNELS],
+                      "cells": cell_rows.to_dict("records")},
+        "settings": {**asdict(settings), "effects": list(settings.effects),
+                     "noise_model": "AR(1), see glaudit.gap.noise",
+                     "objective": "J = RMSE(T)/5 + RMSE(RH)/20 + RMSE(CO2)/500, hourly",
+                     "halves": "scoring: hours before split_time; held out: the rest"},
+        "solver_failures": int(sum(c.failures for c in judged)),
+        **provenance(),
+    }
+
+
+def provenance() -> dict:
+    from importlib.metadata import PackageNotFoundError, version
+
+    from glaudit.reproduce import commit_id
+
+    libs = {}
+    for name in ("glaudit", "gl-gym", "casadi", "numpy", "scipy", "pandas", "joblib"):
+        try:
+            libs[name] = version(name)
+        except PackageNotFoundError:
+            libs[name] = None
+    return {"commit": commit_id(), "versions": libs}

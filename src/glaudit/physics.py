@@ -1,0 +1,34 @@
+"""Physical formulas and thresholds shared by the replay and the gap diagnosis, with units.
+
+Everything here is plain arithmetic, so it works on floats, NumPy arrays and CasADi symbols.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: W m-2 of outside global radiation above which an hour or timestep counts as day.
+DAY_RADIATION = 50.0
+R_GAS = 8.3144598    # J mol-1 K-1 (as GreenLight)
+P_ATM = 101325.0     # Pa
+M_CO2 = 44.01e-3     # kg mol-1
+
+
+def saturation_vapour_pressure(t_c):
+    """Saturation vapour pressure (Pa) over water at ``t_c`` (°C): the Magnus form GreenLight
+    uses, 610.78 exp(17.2694 t / (t + 238.3))."""
+    return 610.78 * np.exp(17.2694 * t_c / (t_c + 238.3))
+
+
+def vapour_pressure(t_c, rh_pct):
+    """Vapour pressure (Pa) of air at ``t_c`` (°C) and relative humidity ``rh_pct`` (%)."""
+    return rh_pct / 100.0 * saturation_vapour_pressure(t_c)
+
+
+def ppm_to_mg(t_c, ppm):
+    """CO2 mole fraction (ppm) to density (mg m-3) at air temperature ``t_c`` (°C)."""
+    return 1e6 * P_ATM * M_CO2 * ppm * 1e-6 / (R_GAS * (t_c + 273.15))
+
+
+def mg_to_ppm(t_c, mg):
+    """CO2 density (mg m-3) to mole fraction (ppm) at air temperature ``t_c`` (°C)."""
+    return mg * R_GAS * (t_c + 273.15) / (P_ATM * M_CO2)

@@ -1,0 +1,231 @@
+"""The gap engine: registry interface, cells, twins, the twin → diagnose round trip,
+determinism, and clear refusals that write nothing."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from glaudit.cli import main
+from glaudit.errors import ConfigError, DataError
+from glaudit.gap import cells as C
+from glaudit.gap import effects as E
+
+CID = "agc2/Reference/d001/impute"
+
+
+@pytest.fixture(scope="module")
+def ctx(store):
+    from glaudit.data.contract import load_context
+
+    return load_context(store, CID)
+
+
+def test_effects_json_lists_the_fixed_fields(capsys):
+    assert main(["effects", "--json"]) == 0
+    records = json.loads(capsys.readouterr().out)
+    assert [r["name"] for r in records] == list(E.EFFECTS)
+    for r in records:
+        assert {"name", "description", "units", "low", "high", "default"} <= set(r)
+        assert r["low"] <= r["default"] <= r["high"]
+
+
+def test_unknown_effect_and_out_of_range_are_config_errors():
+    with pytest.raises(ConfigError, match="unknown effect 'leekage'"):
+        E.get("leekage")
+    with pytest.raises(ConfigError, match=r"outside its prior range \[1e-05, 0.001\]"):
+        E.parse_assignment("leakage=0.5")
+    with pytest.raises(ConfigError, match="expected NAME=VALUE"):
+        E.parse_assignment("leakage")
+    with pytest.raises(ConfigError, match="not a number"):
+        E.parse_assignment("leakage=abc")
+    assert E.names("leakage, sensor_offset_t") == ["leakage", "sensor_offset_t"]
+
+
+def test_cells_of_a_family_partition_the_channel_share(ctx):
+    from glaudit import replay as R
+
+    fr = C.frame(ctx)
+    sim = C.simulated(R.replay(ctx).hourly)
+    t = C.cell_table(fr, sim, fr.rows("all"), n_boot=50)
+    j = t[t.in_J]
+    assert j[j.regime == C.ALL].share.sum() == pytest.approx(1.0)
+    for fam, g in j[j.family != "all"].groupby("family"):
+        by_channel = g.groupby("channel").share.sum()
+        whole = j[j.regime == C.ALL].set_index("channel").share
+        # every hour with a known condition falls in exactly one cell of the family
+        assert (by_channel <= whole.reindex(by_channel.index) + 1e-12).all(), fam
+    day = j[j.regime.isin(["day", "night"])].groupby("channel").share.sum()
+    np.testing.assert_allclose(day, j[j.regime == C.ALL].set_index("channel").share[day.index])
+    assert (t.ci_low <= t.share + 1e-12).all() and (t.share <= t.ci_high + 1e-12).all()
+
+
+def test_shrinkage_of_an_unchanged_simulation_is_zero(ctx):
+    from glaudit import replay as R
+
+    fr = C.frame(ctx)
+    sim = C.simulated(R.replay(ctx).hourly)
+    sse = C.block_sse(fr, sim, fr.heldout)
+    hob = np.unique(fr.block[fr.heldout])
+    w = C.bootstrap_weights(len(hob), 100, 0)
+    assert C.shrinkage_ci(sse, sse, w, hob) == (0.0, 0.0, 0.0)
+
+
+def test_twin_without_noise_is_the_replay(ctx):
+    from glaudit import replay as R
+    from glaudit.gap.twin import make_twin
+
+    twin, truth = make_twin(ctx, {"sensor_offset_t": 1.0}, noise="none")
+    base = R.replay(ctx)
+    ok = ctx.indoor["t_air"].notna().to_numpy()
+    np.testing.assert_allclose(twin.indoor["t_air"].to_numpy()[ok],
+                               base.hourly["t_air"].to_numpy()[ok] + 1.0, atol=1e-9)
+    assert truth["effects"] == {"sensor_offset_t": 1.0} and truth["noise"] == "none"
+    noisy, _ = make_twin(ctx, {}, noise="default", seed=3)
+    again, _ = make_twin(ctx, {}, noise="default", seed=3)
+    pd.testing.assert_frame_equal(noisy.indoor, again.indoor)
+    r = (noisy.indoor["rh_air"] - base.hourly["rh_air"]).to_numpy()[ok]
+    assert 0 < np.std(r) < 5
+
+
+def test_twin_diagnose_round_trip_names_the_withheld_effect(tmp_path, capsys):
+    twin_dir, out = tmp_path / "twin", tmp_path / "diag"
+    assert main(["twin", "--context", CID, "--effect", "sensor_offset_t=1.5", "--seed", "4",
+                 "--out", str(twin_dir)]) == 0
+    assert {p.name for p in twin_dir.iterdir()} == {"weather.csv", "actions.csv", "indoor.csv",
+                                                    "context.json", "twin.json"}
+    assert main(["diagnose", "--data", str(twin_dir), "--effects",
+                 "leakage,cover_heat_transfer,sensor_offset_t,sensor_offset_rh,sensor_lag_t",
+                 "--out", str(out), "--n-jobs", "2"]) == 0
+    d = json.loads((out / "diagnosis.json").read_text())
+    assert d["verdict"]["effect"] == "sensor_offset_t"
+    assert d["selected"][0]["magnitude"] == pytest.approx(1.5, rel=0.2)
+    assert d["heldout_J"]["after"] < d["heldout_J"]["before"]
+    assert d["candidates"][0]["supported"] and not any(c["supported"] for c in d["candidates"][1:]
+                                                        if c["effect"] not in
+                                                        {s["effect"] for s in d["selected"]})
+    for key in ("gap_map", "candidates", "selected", "verdict", "heldout_J", "settings",
+                "commit", "versions", "input_tracking", "channels"):
+        assert key in d
+    g = d["gap_map"][0]
+    assert {"channel", "regime", "share", "bias", "rmse", "n", "ci_low", "ci_high"} <= set(g)
+    assert [x["share"] for x in d["gap_map"]] == sorted((x["share"] for x in d["gap_map"]),
+                                                        reverse=True)
+    assert {r["input"] for r in d["input_tracking"]} == {"t_pipe", "co2_dos"}
+    assert (out / "gap_map.png").stat().st_size > 0 and (out / "candidates.png").is_file()
+    assert "verdict sensor_offset_t" in capsys.readouterr().out
+
+
+def test_diagnosis_is_deterministic_with_a_seed(ctx):
+    from glaudit.gap.diagnose import Settings, diagnose
+    from glaudit.gap.twin import make_twin
+
+    twin, _ = make_twin(ctx, {"sensor_offset_rh": -5.0}, seed=2)
+    s = Settings(effects=("sensor_offset_rh", "sensor_offset_co2", "sensor_lag_rh"), n_jobs=1,
+                 seed=7)
+    a, b = diagnose(twin, s, progress=False), diagnose(twin, s, progress=False)
+    assert json.dumps(a, default=str) == json.dumps(b, default=str)
+    assert a["verdict"]["effect"] == "sensor_offset_rh"
+
+
+def test_null_twin_supports_nothing(ctx):
+    from glaudit.gap.diagnose import Settings, diagnose
+    from glaudit.gap.twin import make_twin
+
+    twin, _ = make_twin(ctx, {}, seed=11)
+    d = diagnose(twin, Settings(effects=("sensor_offset_t", "sensor_offset_rh",
+                                         "sensor_offset_co2", "sensor_lag_co2"), n_jobs=1),
+                 progress=False)
+    assert d["verdict"]["effect"] == "none"
+    assert not any(c["supported"] for c in d["candidates"])
+
+
+def _run_refused(args, capsys, *match):
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    for m in match:
+        assert m in err
+    assert "Traceback" not in err
+
+
+def test_twin_refuses_unknown_effect_and_out_of_range_writing_nothing(tmp_path, capsys):
+    out = tmp_path / "t"
+    _run_refused(["twin", "--context", CID, "--effect", "nosuch=1", "--out", str(out)], capsys,
+                 "unknown effect 'nosuch'")
+    _run_refused(["twin", "--context", CID, "--effect", "lamp_power=5000", "--out", str(out)],
+                 capsys, "lamp_power", "outside its prior range")
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_diagnose_refusals_name_the_problem_and_write_nothing(ctx, tmp_path, capsys):
+    from glaudit.data.contract import write_context_dir
+    from glaudit.gap.twin import make_twin
+
+    twin, _ = make_twin(ctx, {}, seed=0)
+    good = write_context_dir(twin, tmp_path / "good")
+    out = tmp_path / "out"
+    _run_refused(["diagnose", "--data", str(good), "--effects", "leakage,nosuch", "--out",
+                  str(out)], capsys, "unknown effect 'nosuch'")
+    # a contract directory missing a channel
+    bad = write_context_dir(twin, tmp_path / "no_rh")
+    ind = pd.read_csv(bad / "indoor.csv").drop(columns=["rh_air"])
+    ind.to_csv(bad / "indoor.csv", index=False)
+    _run_refused(["diagnose", "--data", str(bad), "--out", str(out)], capsys, "indoor.csv",
+                 "rh_air")
+    # a window too short to split into scoring and held-out halves
+    short = write_context_dir(twin, tmp_path / "short")
+    for name in ("actions", "indoor"):
+        f = pd.read_csv(short / f"{name}.csv")
+        f.iloc[:16].to_csv(short / f"{name}.csv", index=False)
+    meta = json.loads((short / "context.json").read_text())
+    meta.pop("split_time")
+    (short / "context.json").write_text(json.dumps(meta))
+    _run_refused(["diagnose", "--data", str(short), "--out", str(out)], capsys,
+                 "window too short to split")
+    assert not out.exists()
+    leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
+    assert leftovers == []
+
+
+def test_diagnose_refuses_a_non_empty_output_and_the_input_itself(ctx, tmp_path, capsys):
+    from glaudit.data.contract import write_context_dir
+    from glaudit.gap.twin import make_twin
+
+    twin, _ = make_twin(ctx, {}, seed=0)
+    data = write_context_dir(twin, tmp_path / "data")
+    busy = tmp_path / "busy"
+    busy.mkdir()
+    (busy / "keep.txt").write_text("mine")
+    _run_refused(["diagnose", "--data", str(data), "--effects", "sensor_offset_t", "--out",
+                  str(busy)], capsys, "not empty", "--force")
+    assert (busy / "keep.txt").read_text() == "mine"
+    before = sorted(p.name for p in data.iterdir())
+    _run_refused(["diagnose", "--data", str(data), "--effects", "sensor_offset_t", "--out",
+                  str(data)], capsys, "is (or holds) the input")
+    assert sorted(p.name for p in data.iterdir()) == before
+
+
+def test_window_too_short_is_a_data_error(ctx):
+    from glaudit.data.contract import Context
+    from glaudit.gap.diagnose import Settings, diagnose
+
+    n = 20
+    short = Context("short", ctx.crop, ctx.weather.iloc[:n * 12], ctx.actions.iloc[:n],
+                    ctx.indoor.iloc[:n], {**ctx.meta, "split_time": str(ctx.indoor.time[n // 2])})
+    with pytest.raises(DataError, match="window too short to split"):
+        diagnose(short, Settings(effects=("sensor_offset_t",), n_jobs=1), progress=False)
+
+
+def test_contexts_all_lists_every_qualifying_window(store, capsys):
+    from glaudit.data.contract import all_windows, list_contexts
+
+    every = all_windows(store, ["agc2"])
+    picked = list_contexts(store, ["agc2"])
+    assert set(picked["id"]) <= set(every["id"])
+    assert len(every) > 10 * len(picked)
+    assert every.loc[every.selected, "id"].tolist() == picked["id"].tolist()
+    assert main(["contexts", "--all", "--sources", "agc2"]) == 0
+    assert len(capsys.readouterr().out.split()) == len(every)
+    _run_refused(["contexts", "--max-windows", "0"], capsys, "--max-windows 0")
