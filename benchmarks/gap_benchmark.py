@@ -59,6 +59,13 @@ OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude
 }
 
 
+#: Regime cells overlap (night, screen closed and heating on share most hours), so several cells
+#: hold nearly the largest share. The named cell counts as the right place when, in the
+#: noise-free twin, it holds at least this fraction of the largest cell's share (``where_ok``);
+#: ``where_strict`` asks for the very same cell.
+WHERE_TOLERANCE = 0.9
+
+
 @dataclass(frozen=True)
 class Case:
     split: str
@@ -156,8 +163,14 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
     base_sim = C.simulated(R.replay(ctx).hourly)
     noise_free, _ = make_twin(ctx, truth, noise="none", log_change=log_change(case))
     fr_clean = C.frame(noise_free, settings.block_hours)
-    oracle_where = C.where(C.cell_table(fr_clean, base_sim, fr_clean.rows("all"), n_boot=10))
+    oracle_map = C.cell_table(fr_clean, base_sim, fr_clean.rows("all"), n_boot=10)
+    oracle_where = C.where(oracle_map)
+    cells_j = oracle_map[oracle_map.in_J & (oracle_map.regime != C.ALL)].set_index(
+        ["channel", "regime"])["share"]
     verdict = diag["verdict"]
+    named = (verdict["where"]["channel"], verdict["where"]["regime"])
+    named_share = float(cells_j.get(named, 0.0))
+    top_share = float(cells_j.max()) if len(cells_j) else 0.0
     selected = {s["effect"]: s["magnitude"] for s in diag["selected"]}
     rel_err = {}
     for name, m in truth.items():
@@ -168,8 +181,12 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
            "selected": selected,
            "top1": verdict["effect"] in truth if case.kind in ("single", "pair") else None,
            "where": verdict["where"], "oracle_where": oracle_where,
-           "where_ok": (verdict["where"] == oracle_where) if case.kind in ("single", "pair")
+           "where_strict": (verdict["where"] == oracle_where) if case.kind in ("single", "pair")
            else None,
+           # the named cell carries at least WHERE_TOLERANCE of the largest oracle cell's share
+           "where_ok": (named_share >= WHERE_TOLERANCE * top_share and top_share > 0)
+           if case.kind in ("single", "pair") else None,
+           "oracle_share_named": named_share, "oracle_share_top": top_share,
            "magnitude_rel_error": rel_err,
            "predicted_shrinkage": verdict["shrinkage"],
            "oracle_shrinkage": 1 - j_oracle / j_before if case.kind != "ool" else None,
@@ -196,6 +213,7 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
     return {"cases": len(df), "library_cases": len(lib),
             "top1_accuracy": float(lib.top1.astype(bool).mean()) if len(lib) else np.nan,
             "where_accuracy": float(lib.where_ok.astype(bool).mean()) if len(lib) else np.nan,
+            "where_strict_accuracy": float(lib.where_strict.astype(bool).mean()),
             "where_channel_accuracy": float(np.mean([w["channel"] == o["channel"] for w, o in
                                                      zip(lib["where"], lib.oracle_where)])),
             "detectable_cases": len(detectable),

@@ -98,22 +98,23 @@ def test_missing_file(tmp_path):
 def _context_dir(tmp_path):
     d = tmp_path / "ctx"
     d.mkdir()
-    times = pd.date_range("2020-01-01", periods=6, freq="1h", tz="UTC+01:00")
-    wx = pd.date_range("2020-01-01", periods=6 * 12, freq="5min", tz="UTC+01:00")
+    times = pd.date_range("2020-01-01", periods=30, freq="1h", tz="UTC+01:00")
+    wx = pd.date_range("2020-01-01", periods=30 * 12, freq="5min", tz="UTC+01:00")
     pd.DataFrame({"time": [t.isoformat() for t in wx], "radiation": 0.0, "t_out": 5.0,
                   "rh_out": 80.0}).to_csv(d / "weather.csv", index=False)
     pd.DataFrame({"time": [t.isoformat() for t in times], "vent_lee": 10.0,
                   "t_pipe": 40.0}).to_csv(d / "actions.csv", index=False)
     pd.DataFrame({"time": [t.isoformat() for t in times], "t_air": 20.0, "rh_air": 70.0,
-                  "co2_air": [400, None, None, 420, 430, 440]}).to_csv(d / "indoor.csv", index=False)
+                  "co2_air": [400, None, None, *range(420, 447)]}).to_csv(d / "indoor.csv",
+                                                                          index=False)
     (d / "context.json").write_text(json.dumps({"crop": "tomato", "location": "test"}))
     return d
 
 
 def test_context_dir_reads_and_counts_gaps(tmp_path):
     ctx = contract.read_context_dir(_context_dir(tmp_path))
-    assert ctx.crop == "tomato" and len(ctx.actions) == 6
-    assert ctx.actions["valid"].sum() == 4  # two rows lack CO2
+    assert ctx.crop == "tomato" and len(ctx.actions) == 30
+    assert ctx.actions["valid"].sum() == 28  # two rows lack CO2
     assert ctx.meta["repairs"]["indoor"]["all_nan_rows"] == 0
 
 
@@ -157,3 +158,158 @@ def test_reading_changes_no_input_file(tmp_path):
     before = {p.name: p.read_bytes() for p in d.iterdir()}
     contract.read_context_dir(d)
     assert {p.name: p.read_bytes() for p in d.iterdir()} == before
+
+
+# --------------------------------------------- plausibility and units (glaudit.data.validate)
+def _edit(d, name, column, values):
+    f = pd.read_csv(d / f"{name}.csv")
+    f[column] = values
+    f.to_csv(d / f"{name}.csv", index=False)
+
+
+@pytest.mark.parametrize("name,column,values,message", [
+    ("indoor", "rh_air", 0.7, r"indoor\.csv: column 'rh_air': row 2: implausible units .*"
+                              r"fraction.*multiply by 100"),
+    ("indoor", "t_air", 293.15, r"indoor\.csv: column 't_air': row 2: .*outside the plausible "
+                                r"range -30\.\.60 °C.*kelvin"),
+    ("indoor", "rh_air", 250.0, r"column 'rh_air': row 2: 30 value\(s\) outside .*0\.\.100 %"),
+    ("indoor", "co2_air", -500.0, r"column 'co2_air': row 2: .*outside .*0\.\.5000 ppm"),
+    ("indoor", "t_air", 999.0, r"column 't_air': row 2:.*\(value 999\.0\)"),
+    ("weather", "rh_out", float("inf"), r"weather\.csv: column 'rh_out': row 2: value is not "
+                                        r"finite"),
+    ("actions", "vent_lee", 150.0, r"actions\.csv: column 'vent_lee': row 2: .*0\.\.100 % open"),
+])
+def test_implausible_values_and_units_are_refused(tmp_path, name, column, values, message):
+    d = _context_dir(tmp_path)
+    _edit(d, name, column, values)
+    with pytest.raises(DataError, match=message):
+        contract.read_context_dir(d)
+
+
+def _meta(d, **kw):
+    meta = json.loads((d / "context.json").read_text())
+    meta.update(kw)
+    (d / "context.json").write_text(json.dumps(meta))
+
+
+def test_unknown_crop_split_time_and_short_window_are_refused(tmp_path):
+    d = _context_dir(tmp_path)
+    _meta(d, crop="banana")
+    with pytest.raises(DataError, match=r"context\.json: column 'crop': unknown crop.*banana"):
+        contract.read_context_dir(d)
+    _meta(d, crop="tomato", split_time="not a time")
+    with pytest.raises(DataError, match=r"split_time is not a time.*'not a time'"):
+        contract.read_context_dir(d)
+    _meta(d, split_time="2021-01-01T00:00:00+01:00")
+    with pytest.raises(DataError, match="split_time lies outside the window"):
+        contract.read_context_dir(d)
+    _meta(d, split_time="2020-01-01T03:00:00+01:00")
+    with pytest.raises(DataError, match="the scoring half .* has 1 valid hourly rows"):
+        contract.read_context_dir(d)
+    d2 = tmp_path / "short"
+    shutil.copytree(d, d2)
+    _meta(d2, split_time="2020-01-01T01:00:00+01:00")
+    for name in ("actions", "indoor"):
+        pd.read_csv(d2 / f"{name}.csv").iloc[:2].to_csv(d2 / f"{name}.csv", index=False)
+    with pytest.raises(DataError, match="window too short: 1 valid hourly rows"):
+        contract.read_context_dir(d2)
+
+
+def test_data_validate_command(tmp_path, capsys):
+    from glaudit.cli import main
+
+    d = _context_dir(tmp_path)
+    assert main(["data", "validate", str(d)]) == 0
+    assert "valid" in capsys.readouterr().out
+    _edit(d, "indoor", "rh_air", 0.7)
+    assert main(["data", "validate", str(d)]) == 2
+    err = capsys.readouterr().err
+    assert "rh_air" in err and "multiply by 100" in err and "Traceback" not in err
+
+
+# ------------------------------------------------------- writes never destroy; exit codes
+def test_export_context_refuses_a_non_empty_directory(mirror, tmp_path, capsys):
+    from glaudit.cli import main
+
+    cid = "agc4/Trigger/d001/impute"
+    busy = tmp_path / "busy"
+    busy.mkdir()
+    (busy / "weather.csv").write_text("mine\n")
+    assert main(["export-context", "--source", str(mirror), cid, str(busy)]) == 2
+    err = capsys.readouterr().err
+    assert "not empty" in err and "--force" in err and "Traceback" not in err
+    assert (busy / "weather.csv").read_text() == "mine\n"
+    assert main(["export-context", "--source", str(mirror), cid, str(busy), "--force"]) == 0
+    assert sorted(p.name for p in busy.iterdir()) == ["actions.csv", "context.json",
+                                                      "indoor.csv", "weather.csv"]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left
+    # a path under a file, and a file as the directory: messages, not tracebacks
+    f = tmp_path / "file.txt"
+    f.write_text("x")
+    for target in (f, f / "sub"):
+        assert main(["export-context", "--source", str(mirror), cid, str(target)]) == 2
+        assert "Traceback" not in capsys.readouterr().err
+    assert f.read_text() == "x"
+
+
+def _trace(tmp_path):
+    row = {"t_air": 21.0, "rh_air": 75.0, "co2_air": 600.0, "radiation": 300.0, "t_out": 12.0,
+           "boil": 0.2, "co2": 0.5, "thscr": 0.0, "vent": 0.1, "lamp": 0.0, "blscr": 0.0}
+    p = tmp_path / "trace.csv"
+    pd.DataFrame([row, row]).to_csv(p, index=False)
+    return p
+
+
+def test_score_never_overwrites_its_input_and_rescoring_works(tmp_path, capsys):
+    from glaudit.cli import main
+
+    p = _trace(tmp_path)
+    before = p.read_bytes()
+    assert main(["score", str(p), "--crop", "tomato", "--out", str(p)]) == 2
+    assert "is the input" in capsys.readouterr().err and p.read_bytes() == before
+    assert main(["score", str(p), "--crop", "tomato"]) == 0
+    scored = tmp_path / "trace_scored.csv"
+    assert main(["score", str(p), "--crop", "tomato"]) == 2  # exists: refused without --force
+    assert "--force" in capsys.readouterr().err
+    assert main(["score", str(scored), "--crop", "tomato", "--out", str(tmp_path / "again.csv")]) == 0
+    again = pd.read_csv(tmp_path / "again.csv")
+    assert list(again.columns) == list(pd.read_csv(scored).columns)
+
+
+def test_score_refuses_a_header_only_trace(tmp_path, capsys):
+    from glaudit.cli import main
+
+    p = _trace(tmp_path)
+    p.write_text(p.read_text().splitlines()[0] + "\n")
+    assert main(["score", str(p), "--crop", "tomato"]) == 2
+    assert "no data rows" in capsys.readouterr().err
+    assert not (tmp_path / "trace_scored.csv").exists()
+
+
+def test_contexts_warn_when_a_required_raw_file_is_missing(mirror, tmp_path, capsys):
+    from glaudit.cli import main
+    from glaudit.data.contract import list_contexts
+    from glaudit.data.store import DataStore
+
+    from conftest import link_mirror
+
+    root = link_mirror(mirror, tmp_path / "m", skip=("agc1/Sonoma/Greenhouse_climate.csv",))
+    df = list_contexts(DataStore(root), ["agc1"])
+    assert df.attrs["omitted"] == [{"source": "agc1", "team": "Sonoma",
+                                    "file": "agc1/Sonoma/Greenhouse_climate.csv"}]
+    assert main(["contexts", "--source", str(root), "--sources", "agc1"]) == 0
+    err = capsys.readouterr().err
+    assert "agc1/Sonoma" in err and "Greenhouse_climate.csv" in err
+    from glaudit import calibrate
+    with pytest.raises(MissingFileError, match="Greenhouse_climate.csv"):
+        calibrate.profile_search(DataStore(root), "all", 2, 41)
+
+
+def test_interrupt_exits_130_with_one_line(monkeypatch, capsys):
+    from glaudit import cli
+
+    def boom(a):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(cli, "cmd_effects", boom)
+    assert cli.main(["effects"]) == 130
+    assert capsys.readouterr().err.strip() == "glaudit: interrupted"

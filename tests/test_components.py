@@ -169,9 +169,12 @@ def test_score_command_scores_a_users_trace(tmp_path):
 
 
 @pytest.mark.parametrize("change, message", [
-    ({("co2", 1): "lots"}, r"column 'co2': row 1: not a number \(value 'lots'\)"),
-    ({("t_air", 0): np.nan}, r"column 't_air': row 0: 1 missing value"),
-    ({("vent", 1): 35.0}, r"column 'vent': row 1: control outside \[0, 1\]"),
+    ({("co2", 1): "lots"}, r"column 'co2': row 3: not a number \(value 'lots'\)"),
+    ({("t_air", 0): np.nan}, r"column 't_air': row 2: 1 missing value"),
+    ({("vent", 1): 35.0}, r"column 'vent': row 3: control outside \[0, 1\]"),
+    ({("t_air", 1): np.inf}, r"column 't_air': row 3: value is not finite"),
+    ({("rh_air", 0): 250.0}, r"column 'rh_air': row 2: 1 value\(s\) outside .*0\.\.100 %"),
+    ({("co2_air", 1): -5.0}, r"column 'co2_air': row 3: .*outside"),
 ])
 def test_read_trace_names_file_column_row_and_value(tmp_path, change, message):
     from glaudit.errors import DataError

@@ -229,3 +229,58 @@ def test_contexts_all_lists_every_qualifying_window(store, capsys):
     assert main(["contexts", "--all", "--sources", "agc2"]) == 0
     assert len(capsys.readouterr().out.split()) == len(every)
     _run_refused(["contexts", "--max-windows", "0"], capsys, "--max-windows 0")
+
+
+def _benchmark():
+    import importlib.util
+
+    from glaudit import paths
+
+    spec = importlib.util.spec_from_file_location(
+        "gap_benchmark", paths.ROOT / "benchmarks" / "gap_benchmark.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_benchmark_design_keeps_tuning_apart_and_covers_the_library():
+    B = _benchmark()
+    rep, tun = B.cases("reported"), B.cases("tuning")
+    assert len(rep) >= 30
+    assert not {c.context for c in rep} & {c.context for c in tun}
+    assert len({c.context.split("/")[0] for c in rep}) >= 2  # two editions
+    for name in E.EFFECTS:
+        hits = [(c.context, m) for c in rep if c.kind == "single" for n, m in c.effects
+                if n == name]
+        assert len({m for _, m in hits}) == 2 and len({cx for cx, _ in hits}) >= 2, name
+    kinds = {c.kind for c in rep}
+    assert kinds == {"single", "pair", "null", "ool"}
+    assert len({c.seed for c in rep + tun}) == len(rep) + len(tun)  # no noise realisation reused
+    assert len({c.key(B.Settings()) for c in rep}) == len(rep)
+
+
+def test_benchmark_summary_counts_what_it_says():
+    B = _benchmark()
+    w = {"channel": "t_air", "regime": "night"}
+    base = {"where": w, "oracle_where": w, "magnitude_rel_error": {}, "seconds": 2.0,
+            "heldout_J_before": 0.3, "J_noise": 0.05, "where_strict": True}
+    rows = [{**base, "kind": "single", "top1": True, "where_ok": True, "verdict": "leakage",
+             "predicted_shrinkage": 0.5, "oracle_shrinkage": 0.55, "any_supported": True,
+             "label": "leakage", "magnitude_rel_error": {"leakage": 0.1}},
+            {**base, "kind": "single", "top1": False, "where_ok": False, "verdict": "none",
+             "predicted_shrinkage": 0.0, "oracle_shrinkage": 0.3, "any_supported": False,
+             "label": "lamp_power"},
+            {**base, "kind": "null", "top1": None, "where_ok": None, "verdict": "none",
+             "predicted_shrinkage": 0.0, "oracle_shrinkage": 0.0, "any_supported": True,
+             "label": "null"},
+            {**base, "kind": "ool", "top1": None, "where_ok": None, "verdict": "leakage",
+             "predicted_shrinkage": 0.2, "oracle_shrinkage": None, "any_supported": True,
+             "label": "out-of-library:drift_t"}]
+    s = B.summarise(rows, B.Settings())
+    assert s["top1_accuracy"] == 0.5 and s["where_accuracy"] == 0.5
+    assert (s["null_false_positives"], s["null_cases"]) == (1, 1)
+    assert (s["ool_attributed"], s["ool_cases"]) == (1, 1)
+    assert s["magnitude_rel_error_median"] == pytest.approx(0.1)
+    assert s["shrinkage_within_10pp"] == 0.5
+    cm = B.confusion(rows)
+    assert cm.loc["leakage", "leakage"] == 1 and cm.loc["out-of-library", "leakage"] == 1

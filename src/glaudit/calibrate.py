@@ -238,6 +238,17 @@ def profile_search(store, contexts, n_candidates: int, search_seed: int, *, n_jo
     all get the same candidate this way."""
     from glaudit.data.contract import list_contexts
 
-    ids = list(list_contexts(store)["id"]) if contexts == "all" else list(contexts)
+    if contexts == "all":
+        listed = list_contexts(store)
+        if listed.attrs.get("omitted"):
+            from glaudit.errors import MissingFileError
+
+            o = listed.attrs["omitted"][0]
+            raise MissingFileError(o["file"], f"required for the 'all contexts' search (team "
+                                   f"{o['source']}/{o['team']}; {len(listed.attrs['omitted'])} "
+                                   "team(s) missing); run `glaudit data check`")
+        ids = list(listed["id"])
+    else:
+        ids = list(contexts)
     spec = SearchSpec(n_candidates=int(n_candidates), seed=int(search_seed))
     return ids, cached_search(store, ids, spec, n_jobs=n_jobs)

@@ -51,6 +51,17 @@ def cmd_check(a) -> int:
     return _print_check(store.check(a.dataset))
 
 
+def cmd_validate(a) -> int:
+    from glaudit.data.contract import context_summary, read_context_dir
+
+    ctx = read_context_dir(a.directory)
+    s = context_summary(ctx)
+    print(f"{a.directory}: valid contract directory ({s['crop']}; {s['hourly_rows']} hourly "
+          f"rows, {s['valid_rows']} valid; {s['weather_rows']} weather rows; split at "
+          f"{s['split_time']})")
+    return 0
+
+
 def cmd_contexts(a) -> int:
     from glaudit.data.contract import WindowSpec, list_contexts
     from glaudit.data.store import open_store
@@ -65,6 +76,9 @@ def cmd_contexts(a) -> int:
         df = all_windows(store, a.sources)
     else:
         df = list_contexts(store, a.sources, WindowSpec(max_windows=a.max_windows))
+    for o in df.attrs.get("omitted", []):
+        print(f"warning: team {o['source']}/{o['team']} left out: required raw file "
+              f"{o['file']} is missing (run `glaudit data check`)", file=sys.stderr)
     if df.empty:
         raise ConfigError("no context qualifies in the selected sources")
     if a.json:
@@ -79,9 +93,12 @@ def cmd_contexts(a) -> int:
 def cmd_export(a) -> int:
     from glaudit.data.contract import load_context, write_context_dir
     from glaudit.data.store import open_store
+    from glaudit.safeio import output_directory
 
-    d = write_context_dir(load_context(open_store(a.source), a.id), a.directory)
-    print(f"wrote {a.id} to {d}")
+    ctx = load_context(open_store(a.source), a.id)
+    with output_directory(a.directory, force=a.force) as tmp:
+        write_context_dir(ctx, tmp)
+    print(f"wrote {a.id} to {a.directory}")
     return 0
 
 
@@ -89,14 +106,30 @@ def cmd_score(a) -> int:
     from pathlib import Path
 
     from glaudit import components as C
+    from glaudit.errors import ConfigError
     from glaudit.reproduce import atomic_write
 
-    trace = C.read_trace(a.trace)
+    src = Path(a.trace)
+    target = Path(a.out) if a.out else src.with_name(src.stem + "_scored.csv")
+    if target.exists() and src.exists() and target.resolve() == src.resolve():
+        raise ConfigError(f"--out {target} is the input trace; choose another file")
+    if target.is_dir():
+        raise ConfigError(f"--out {target} is a directory; give a file name")
+    if target.exists() and not a.force:
+        raise ConfigError(f"{target} exists; pass --force to replace it or choose --out")
+    trace = C.read_trace(src)
+    old = [c for c in trace.columns if c.startswith("r_")]
+    if old:
+        print(f"note: {src} already holds scores ({len(old)} r_* columns); they are replaced",
+              file=sys.stderr)
+        trace = trace.drop(columns=old)
     scores = C.score_frame(trace, a.crop)
     out = trace.join(scores.add_prefix("r_"))
     out["r_sum"] = scores.sum(axis=1)
-    target = Path(a.out) if a.out else Path(a.trace).with_name(Path(a.trace).stem + "_scored.csv")
-    atomic_write(target, lambda t: out.to_csv(t, index=False))
+    try:
+        atomic_write(target, lambda t: out.to_csv(t, index=False))
+    except OSError as exc:
+        raise ConfigError(f"cannot write {target}: {exc.strerror or exc}") from None
     print(f"{len(out)} timesteps scored ({a.crop}) -> {target}")
     print("mean per timestep:")
     for k, v in scores.mean().items():
@@ -204,6 +237,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--dataset", action="append", choices=["agc1", "agc2", "agc3", "agc4"])
     c.add_argument("--cache", metavar="DIR")
     c.set_defaults(func=cmd_check)
+    v = dsub.add_parser("validate", help="check a contract directory (your own logs): files, "
+                        "columns, timestamps, plausible values and units, crop, split")
+    v.add_argument("directory")
+    v.set_defaults(func=cmd_validate)
 
     x = sub.add_parser("contexts", help="list replay contexts <dataset>/<team>/<window>/<policy>")
     _store_args(x)
@@ -251,6 +288,7 @@ def build_parser() -> argparse.ArgumentParser:
     _store_args(e)
     e.add_argument("id")
     e.add_argument("directory")
+    e.add_argument("--force", action="store_true", help="replace a non-empty directory")
     e.set_defaults(func=cmd_export)
 
     s = sub.add_parser("score", help="score your own per-timestep trace (CSV) with the seven "
@@ -259,6 +297,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(W m-2), t_out (°C) and controls boil, co2, thscr, vent, lamp, blscr in [0, 1]")
     s.add_argument("--crop", required=True, choices=["tomato", "cherry_tomato", "cucumber"])
     s.add_argument("--out", metavar="CSV", help="default: <trace>_scored.csv beside the input")
+    s.add_argument("--force", action="store_true", help="replace an existing output file")
     s.set_defaults(func=cmd_score)
 
     r = sub.add_parser("reproduce", help="execute the notebooks with papermill")

@@ -400,11 +400,14 @@ def read_trace(path) -> pd.DataFrame:
 
     Needs the columns of :data:`TRACE_KEYS` in the units of :func:`score_timestep` (°C, %, ppm,
     W m-2, normalised controls in [0, 1]); other columns are kept. Raises :class:`DataError`
-    naming the file, column, row (0-based data row) and value: missing columns, values that
-    are not numbers, gaps (NaN) and controls outside [0, 1].
+    naming the file, column, row (the file's line number; the header is line 1) and value:
+    no data rows, missing columns, values that are not numbers or not finite, gaps (NaN),
+    implausible climate values or units (:data:`glaudit.data.validate.RANGES`) and controls
+    outside [0, 1].
     """
     from pathlib import Path
 
+    from glaudit.data.validate import check_frame
     from glaudit.errors import DataError
 
     path = Path(path)
@@ -417,21 +420,29 @@ def read_trace(path) -> pd.DataFrame:
     missing = [k for k in TRACE_KEYS if k not in df.columns]
     if missing:
         raise DataError(path, f"missing column(s) {missing}; a trace needs {list(TRACE_KEYS)}")
+    if df.empty:
+        raise DataError(path, "no data rows (only a header)")
     for k in TRACE_KEYS:
         num = pd.to_numeric(df[k], errors="coerce")
         junk = num.isna() & df[k].notna()
         if junk.any():
             i = int(np.flatnonzero(junk)[0])
-            raise DataError(path, "not a number", column=k, row=i, value=df[k].iloc[i])
+            raise DataError(path, "not a number", column=k, row=i + 2, value=df[k].iloc[i])
         if num.isna().any():
             i = int(np.flatnonzero(num.isna())[0])
             raise DataError(path, f"{int(num.isna().sum())} missing value(s), first", column=k,
-                            row=i)
+                            row=i + 2)
+        if np.isinf(num).any():
+            i = int(np.flatnonzero(np.isinf(num))[0])
+            raise DataError(path, "value is not finite", column=k, row=i + 2,
+                            value=float(num.iloc[i]))
         if k in ACTION_KEYS and ((num < 0) | (num > 1)).any():
             i = int(np.flatnonzero((num < 0) | (num > 1))[0])
             raise DataError(path, "control outside [0, 1] (normalise it first)", column=k,
-                            row=i, value=float(num.iloc[i]))
+                            row=i + 2, value=float(num.iloc[i]))
         df[k] = num.astype(float)
+    check_frame(df, "indoor", path)
+    check_frame(df, "weather", path)
     return df
 
 

@@ -34,7 +34,8 @@ import pandas as pd
 from glaudit.data import csvio
 from glaudit.data.store import DataStore
 from glaudit.data.teams import (SOURCES, co2_setpoint, heating_setpoint, lamp_percent,
-                                on_weather_clock, pipe_temperature, source_teams, team_data)
+                                missing_teams, on_weather_clock, pipe_temperature, source_teams,
+                                team_data)
 from glaudit.errors import ConfigError, DataError
 
 WEATHER = {"radiation": "W m-2", "t_out": "°C", "rh_out": "%", "wind_speed": "m s-1",
@@ -256,8 +257,11 @@ def parse_context_id(cid: str) -> tuple[str, str, int, str]:
 
 def list_contexts(store: DataStore, sources: list[str] | None = None,
                   spec: WindowSpec = WindowSpec()) -> pd.DataFrame:
-    """One row per selectable context across all sources present in the store."""
+    """One row per selectable context across all sources present in the store. Teams left out
+    because a required raw file is missing are listed in ``df.attrs["omitted"]``
+    (``[{source, team, file}]``) and logged as a warning."""
     rows = []
+    omitted = _omitted(store, sources)
     for source in sources or list(SOURCES):
         for team in source_teams(store, source):
             tables = replay_tables(store, source, team)
@@ -270,7 +274,21 @@ def list_contexts(store: DataStore, sources: list[str] | None = None,
                                  "rows_fraction": w[f"rows_fraction_{policy}"],
                                  "boiler_support": w["boiler_support"],
                                  "co2_support": w["co2_support"]})
-    return pd.DataFrame(rows)
+    df = pd.DataFrame(rows)
+    df.attrs["omitted"] = omitted
+    return df
+
+
+def _omitted(store: DataStore, sources: list[str] | None) -> list[dict]:
+    import logging
+
+    out = [{"source": s, "team": t, "file": f} for s in (sources or list(SOURCES))
+           for t, f in missing_teams(store, s)]
+    for o in out:
+        logging.getLogger("glaudit").warning("team %s/%s left out: required raw file %s is "
+                                             "missing from %s", o["source"], o["team"],
+                                             o["file"], store.root)
+    return out
 
 
 def all_windows(store: DataStore, sources: list[str] | None = None,
@@ -278,6 +296,7 @@ def all_windows(store: DataStore, sources: list[str] | None = None,
     """Every qualifying candidate window of every team and policy (daily stride, overlapping),
     not only the selected ones; ``selected`` marks the windows :func:`list_contexts` picks."""
     rows = []
+    omitted = _omitted(store, sources)
     for source in sources or list(SOURCES):
         for team in source_teams(store, source):
             tables = replay_tables(store, source, team)
@@ -293,7 +312,9 @@ def all_windows(store: DataStore, sources: list[str] | None = None,
                                  "boiler_support": w["boiler_support"],
                                  "co2_support": w["co2_support"],
                                  "selected": int(w["start_day"]) in picked})
-    return pd.DataFrame(rows)
+    df = pd.DataFrame(rows)
+    df.attrs["omitted"] = omitted
+    return df
 
 
 def load_context(store: DataStore, cid: str, spec: WindowSpec = WindowSpec()) -> Context:
@@ -354,9 +375,10 @@ def _read_contract_csv(path: Path, required: tuple[str, ...]) -> pd.DataFrame:
 def read_context_dir(directory: str | Path) -> Context:
     """Read a user's context directory (the contract format) with full validation.
 
-    Missing files, missing columns, junk values, duplicated or out-of-order times, and actions
-    or indoor times that are shifted against each other raise a :class:`DataError` naming the
-    file. All-NaN stretches are counted in ``meta['repairs']``.
+    Missing files, missing columns, junk values, duplicated or out-of-order times, actions
+    or indoor times that are shifted against each other, and implausible values, units, crops,
+    split times or window lengths (:mod:`glaudit.data.validate`) raise a :class:`DataError`
+    naming the file. All-NaN stretches are counted in ``meta['repairs']``.
     """
     d = Path(directory)
     if not d.is_dir():
@@ -399,7 +421,11 @@ def read_context_dir(directory: str | Path) -> Context:
                        (("weather", weather), ("actions", actions), ("indoor", indoor))}
     if "valid" not in actions:
         actions["valid"] = indoor[list(TARGETS)].notna().all(axis=1).to_numpy()
-    return Context(meta["id"], crop, weather, actions, indoor, meta)
+    ctx = Context(meta["id"], crop, weather, actions, indoor, meta)
+    from glaudit.data.validate import check_context
+
+    check_context(ctx, d)
+    return ctx
 
 
 def context_summary(ctx: Context) -> dict:

@@ -45,6 +45,32 @@ def source_teams(store: DataStore, source: str) -> list[str]:
     return R.teams(store, SOURCES[source]["dataset"])
 
 
+def _climate_paths(source: str) -> dict[str, str]:
+    """Team -> registered path of its indoor-climate file (AGC4's layout is read elsewhere)."""
+    table = {"agc1": ("agc1/{t}/Greenhouse_climate.csv", R.AGC1_TEAMS),
+             "agc2": ("agc2/{t}/GreenhouseClimate.csv", R.AGC2_TEAMS),
+             "agc3-exp1": (R.AGC3_EXP[1] + "/{t}/GreenhouseClimate.csv", R.AGC3_TEAMS),
+             "agc3-exp2": (R.AGC3_EXP[2] + "/{t}/climate_data.csv", R.AGC3_TEAMS)}
+    if source not in table:
+        return {}
+    pattern, names = table[source]
+    return {t: pattern.format(t=t) for t in names}
+
+
+def missing_teams(store: DataStore, source: str) -> list[tuple[str, str]]:
+    """(team, file) of every team whose *required* (non-optional) registered climate file is
+    absent from the store: such a team is left out of context lists, and callers must say so."""
+    from glaudit.data.registry import raw_files
+
+    files = raw_files()
+    out = []
+    for team, rel in _climate_paths(source).items():
+        f = files.get(rel)
+        if f is not None and not f.optional and not store.has(rel):
+            out.append((team, rel))
+    return out
+
+
 def _merge(left: pd.DataFrame, right: pd.DataFrame, cols: list[str]) -> pd.DataFrame:
     cols = [c for c in cols if c in right.columns and c not in left.columns]
     out = left.merge(right[["time", *cols]], on="time", how="left")

@@ -20,10 +20,11 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    selected ones, then all refitted by one coordinate sweep) while the held-out J still falls
    by at least ``min_step_gain`` with a CI excluding zero.
 3. **How far.** Held-out J before and after, per channel and per cell. The verdict names the
-   first selected effect when the selection removes at least ``explained_min`` of the held-out
-   gap above noise, (J_before − J_after) / (J_before − J_noise); otherwise it is
-   ``unexplained`` (the candidates still say what each would remove), and ``none`` when nothing
-   is supported and the gap is within measurement noise.
+   first selected effect when what is left of the held-out gap is within measurement noise,
+   J_after ≤ ``residual_factor`` × J_noise (J_noise from :mod:`glaudit.gap.noise`); otherwise
+   it is ``unexplained`` (the candidates and the selection still say what each removes, and
+   ``explained_above_noise`` = (J_before − J_after) / (J_before − J_noise) how much), and
+   ``none`` when nothing is supported and the gap is within measurement noise.
 """
 from __future__ import annotations
 
@@ -60,8 +61,8 @@ class Settings:
     min_shrinkage: float = 0.05   # held-out shrinkage of a supported effect
     margin: float = 0.02          # over the runner-up's shrinkage
     min_step_gain: float = 0.05   # further held-out shrinkage per added effect (of J_before)
-    none_factor: float = 1.5      # gap within noise: J_before <= none_factor * J_noise
-    explained_min: float = 0.5    # share of the above-noise gap the selection must remove
+    none_factor: float = 1.3      # gap within noise: J_before <= none_factor * J_noise
+    residual_factor: float = 1.5  # explained: held-out J_after <= residual_factor * J_noise
     max_effects: int = 3
     pool: int = 4                 # candidates tried at each forward step
     min_half_hours: int = 12      # valid hourly rows per half and channel
@@ -370,7 +371,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     where = C.where(gap_map)
     if not selected:
         verdict_effect = "none" if not gap_ok else "unexplained"
-    elif explained >= settings.explained_min:
+    elif j_after <= settings.residual_factor * j_noise:
         verdict_effect = next(iter(selected))
     else:
         verdict_effect = "unexplained"

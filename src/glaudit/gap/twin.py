@@ -3,7 +3,8 @@
 A twin keeps a real context's weather and logged actions, replays them through GreenLight with
 the given effects at the given magnitudes, and records the simulated climate as the indoor log,
 with measurement noise from :mod:`glaudit.gap.noise` (seeded). Hours missing in the real log
-stay missing. It is written as a contract directory that :func:`glaudit.data.contract.
+stay missing; the first complete hour keeps the real log's values, because a replay takes its
+initial state from it (so the twin's replay starts where the replay that made it started). It is written as a contract directory that :func:`glaudit.data.contract.
 read_context_dir` (and so ``glaudit diagnose --data``) reads like any other; the truth goes to
 ``twin.json`` beside it, which the diagnosis never reads.
 """
@@ -51,6 +52,10 @@ def make_twin(ctx: Context, effects: dict | None = None, *, noise: str = "defaul
     if noise == "default":
         for c in J_CHANNELS:
             indoor[c] = np.clip(indoor[c].to_numpy(float) + ar1(len(indoor), sd[c], rng), *CLIP[c])
+    # the replay starts from the log's first complete row: keep the source's, so that a replay
+    # of the twin starts where the replay that made it started
+    first = ctx.indoor.dropna(subset=list(J_CHANNELS)).index[0]
+    indoor.loc[first, list(J_CHANNELS)] = ctx.indoor.loc[first, list(J_CHANNELS)]
     truth = {"source_context": ctx.id, "effects": values, "noise": noise,
              "noise_sd": sd if noise == "default" else {c: 0.0 for c in J_CHANNELS},
              "noise_phi_per_hour": PHI, "seed": seed, "log_change": log_change_note or None}
