@@ -313,3 +313,33 @@ def test_interrupt_exits_130_with_one_line(monkeypatch, capsys):
     monkeypatch.setattr(cli, "cmd_effects", boom)
     assert cli.main(["effects"]) == 130
     assert capsys.readouterr().err.strip() == "glaudit: interrupted"
+
+
+def test_blank_valid_cell_and_mixed_timestamps_are_named(tmp_path):
+    d = _context_dir(tmp_path)
+    a = pd.read_csv(d / "actions.csv")
+    a["valid"] = ["true"] * 29 + [""]
+    a.to_csv(d / "actions.csv", index=False)
+    with pytest.raises(DataError, match=r"actions\.csv: column 'valid': row 31: blank cell"):
+        contract.read_context_dir(d)
+    a["valid"] = ["true"] * 29 + ["maybe"]
+    a.to_csv(d / "actions.csv", index=False)
+    with pytest.raises(DataError, match=r"row 31: not true/false.*'maybe'"):
+        contract.read_context_dir(d)
+    a["valid"] = ["true"] * 28 + ["false", "0"]
+    a.to_csv(d / "actions.csv", index=False)
+    assert contract.read_context_dir(d).actions["valid"].sum() == 28  # as given
+    i = pd.read_csv(d / "indoor.csv")
+    i.loc[3, "time"] = "2020-01-01T03:00:00"
+    i.to_csv(d / "indoor.csv", index=False)
+    with pytest.raises(DataError, match=r"indoor\.csv: column 'time': row 5: mixed timestamps"):
+        contract.read_context_dir(d)
+
+
+def test_source_that_is_a_file_is_named(tmp_path):
+    from glaudit.data.store import open_store
+
+    f = tmp_path / "mirror.txt"
+    f.write_text("")
+    with pytest.raises(MissingFileError, match="is a file"):
+        open_store(f)

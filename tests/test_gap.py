@@ -3,6 +3,7 @@ determinism, and clear refusals that write nothing."""
 from __future__ import annotations
 
 import json
+import sys
 
 import numpy as np
 import pandas as pd
@@ -79,9 +80,12 @@ def test_twin_without_noise_is_the_replay(ctx):
 
     twin, truth = make_twin(ctx, {"sensor_offset_t": 1.0}, noise="none")
     base = R.replay(ctx)
-    ok = ctx.indoor["t_air"].notna().to_numpy()
+    ok = ctx.indoor["t_air"].notna().to_numpy().copy()
+    ok[0] = False  # the first hour keeps the real log: the replay's initial state comes from it
     np.testing.assert_allclose(twin.indoor["t_air"].to_numpy()[ok],
                                base.hourly["t_air"].to_numpy()[ok] + 1.0, atol=1e-9)
+    assert twin.indoor.loc[0, "t_air"] == ctx.indoor.loc[0, "t_air"]
+    np.testing.assert_array_equal(R.replay(twin).hourly["t_air"], base.hourly["t_air"])
     assert truth["effects"] == {"sensor_offset_t": 1.0} and truth["noise"] == "none"
     noisy, _ = make_twin(ctx, {}, noise="default", seed=3)
     again, _ = make_twin(ctx, {}, noise="default", seed=3)
@@ -183,7 +187,7 @@ def test_diagnose_refusals_name_the_problem_and_write_nothing(ctx, tmp_path, cap
     meta.pop("split_time")
     (short / "context.json").write_text(json.dumps(meta))
     _run_refused(["diagnose", "--data", str(short), "--out", str(out)], capsys,
-                 "window too short to split")
+                 "short/indoor.csv", "window too short", "16 valid hourly rows")
     assert not out.exists()
     leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
     assert leftovers == []
@@ -239,6 +243,7 @@ def _benchmark():
     spec = importlib.util.spec_from_file_location(
         "gap_benchmark", paths.ROOT / "benchmarks" / "gap_benchmark.py")
     mod = importlib.util.module_from_spec(spec)
+    sys.modules["gap_benchmark"] = mod  # dataclasses look their module up
     spec.loader.exec_module(mod)
     return mod
 

@@ -146,3 +146,36 @@ def test_commit_id_is_dirty_only_for_code_changes(tmp_path):
     assert reproduce.commit_id(tmp_path) == head
     (tmp_path / "src/x.py").write_text("1")
     assert reproduce.commit_id(tmp_path) == head + "+dirty"
+
+
+def test_compare_tables_names_the_first_differing_cell(tmp_path):
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text("x,y\n1,2.000\n3,4.000\n")
+    b.write_text("x,y\n1,2.000\n3,4.001\n")
+    assert reproduce.compare_tables(a, a) is None
+    assert reproduce.compare_tables(a, b) == ("first difference at line 3, column 'y': "
+                                              "committed '4.000', re-executed '4.001'")
+    b.write_text("x,y\n1,2.000\n")
+    assert "committed has 2 data rows, re-executed 1" == reproduce.compare_tables(a, b)
+    assert "not committed" in reproduce.compare_tables(tmp_path / "none.csv", b)
+
+
+def test_check_reports_differences_of_a_re_executed_table(tmp_path, monkeypatch):
+    committed, scratch = tmp_path / "tables", tmp_path / "scratch"
+    committed.mkdir()
+    (committed / "t.csv").write_text("x\n1\n")
+
+    def fake_run(profile, only, *, build_root, log):
+        d = build_root / profile / "tables"
+        d.mkdir(parents=True)
+        (d / "t.csv").write_text("x\n2\n")
+        (d / "manifest.json").write_text(json.dumps([{"id": "S0", "path": "t.csv",
+                                                      "notebook": "00_x"}]))
+    monkeypatch.setattr(reproduce, "run", fake_run)
+    monkeypatch.setattr(reproduce.paths, "TABLES", committed)
+    monkeypatch.setattr(reproduce.paths, "FIGURES", tmp_path / "figures")
+    diffs = reproduce.check("paper", ["00_x"], scratch=scratch, log=lambda *_: None)
+    assert [str(d) for d in diffs] == ["S0 (t.csv, 00_x): first difference at line 2, column "
+                                       "'x': committed '1', re-executed '2'"]
+    with pytest.raises(ConfigError, match="commits no tables"):
+        reproduce.check("smoke")

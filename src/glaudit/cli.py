@@ -215,6 +215,14 @@ def cmd_reproduce(a) -> int:
 
     if a.scheduler:
         os.environ[SCHEDULER_ENV] = a.scheduler  # the notebooks' sweeps inherit it
+    if a.check:
+        from glaudit.reproduce import check
+
+        diffs = check(a.profile, a.only)
+        for d in diffs:
+            print(f"DIFFERS: {d}", file=sys.stderr)
+        print(f"reproduce --check: {len(diffs)} committed table(s) differ")
+        return 1 if diffs else 0
     run(a.profile, a.only)
     return 0
 
@@ -305,6 +313,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--only", nargs="+", metavar="NOTEBOOK", help="notebook stems, e.g. 00_data")
     r.add_argument("--scheduler", metavar="ADDRESS",
                    help="run the notebooks' training sweeps on a Dask cluster (tcp://host:port)")
+    r.add_argument("--check", action="store_true", help="re-execute into a scratch folder and "
+                   "fail, naming the table and first differing cell, where a committed table "
+                   "differs")
     r.set_defaults(func=cmd_reproduce)
     return p
 

@@ -187,3 +187,63 @@ def run(profile_name: str, only: list[str] | None = None, *, build_root: Path | 
                                  f"{exc.evalue}; executed copy at {_rel(out)}") from exc
         done.append(out)
     return done
+
+
+@dataclass
+class Difference:
+    """A committed table that re-execution does not reproduce."""
+
+    table: str
+    detail: str
+
+    def __str__(self) -> str:
+        return f"{self.table}: {self.detail}"
+
+
+def compare_tables(committed: Path, fresh: Path) -> str | None:
+    """``None`` when two CSV tables are identical cell for cell (as written), else where they
+    first differ: the file line (the header is line 1), the column and both values."""
+    import csv
+
+    if not committed.is_file():
+        return "not committed (the re-execution made a table the repository does not hold)"
+    a = list(csv.reader(committed.read_text().splitlines()))
+    b = list(csv.reader(fresh.read_text().splitlines()))
+    if a[:1] != b[:1]:
+        return f"columns differ: committed {a[:1]} vs re-executed {b[:1]}"
+    header = a[0] if a else []
+    for i, (ra, rb) in enumerate(zip(a[1:], b[1:]), start=2):
+        if ra != rb:
+            for j, (x, y) in enumerate(zip(ra, rb)):
+                if x != y:
+                    col = header[j] if j < len(header) else f"#{j}"
+                    return (f"first difference at line {i}, column {col!r}: committed {x!r}, "
+                            f"re-executed {y!r}")
+            return f"line {i} has {len(ra)} vs {len(rb)} cells"
+    if len(a) != len(b):
+        return f"committed has {len(a) - 1} data rows, re-executed {len(b) - 1}"
+    return None
+
+
+def check(profile_name: str, only: list[str] | None = None, *, scratch: Path | None = None,
+          log=print) -> list[Difference]:
+    """Re-execute notebooks of a profile into a scratch folder and compare every table they
+    write with the committed one (``tables/`` for ``paper``). Returns the differences."""
+    profile = get_profile(profile_name)
+    if not profile.writes_repo_outputs:
+        raise ConfigError(f"profile {profile_name!r} commits no tables to check against")
+    scratch = Path(scratch or tempfile.mkdtemp(prefix="glaudit-check-"))
+    run(profile_name, only, build_root=scratch, log=log)
+    _, fresh_tables = output_dirs(profile, scratch)
+    _, committed = output_dirs(profile)
+    made = json.loads((fresh_tables / "manifest.json").read_text()) \
+        if (fresh_tables / "manifest.json").is_file() else []
+    out = []
+    for entry in made:
+        name = Path(entry["path"]).name
+        if not name.endswith(".csv"):
+            continue
+        diff = compare_tables(committed / name, fresh_tables / name)
+        if diff:
+            out.append(Difference(f"{entry['id']} ({name}, {entry['notebook']})", diff))
+    return out

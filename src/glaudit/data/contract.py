@@ -357,14 +357,31 @@ def write_context_dir(ctx: Context, directory: str | Path) -> Path:
     return d
 
 
+VALID_TEXT = {"true": True, "false": False, "1": True, "0": False, "1.0": True, "0.0": False,
+              "yes": True, "no": False}
+
+
+def _read_valid(raw: pd.Series, path: Path) -> pd.Series:
+    """The optional ``valid`` column: true/false (or 1/0, yes/no); a blank cell is refused."""
+    s = raw.astype("string").str.strip().str.lower()
+    bad = s.isna() | ~s.isin(list(VALID_TEXT))
+    if bad.any():
+        i = int(np.flatnonzero(bad.to_numpy())[0])
+        what = "blank cell" if pd.isna(s.iloc[i]) else "not true/false"
+        raise DataError(path, f"{what} in the valid column (write true or false on every row)",
+                        column="valid", row=i + 2, value=None if pd.isna(raw.iloc[i]) else
+                        raw.iloc[i])
+    return s.map(VALID_TEXT).astype(bool)
+
+
 def _read_contract_csv(path: Path, required: tuple[str, ...]) -> pd.DataFrame:
-    df = csvio.read_csv_checked(path, required=("time", *required), text_columns=["time"],
+    df = csvio.read_csv_checked(path, required=("time", *required), text_columns=["time", "valid"],
                                 numeric=None)
     bool_cols = [c for c in df.columns if c == "valid"]
     t = csvio.text_to_time(df["time"], path, "time")
     df = csvio.finish_time_index(df, t, path, drop_all_nan=False)
     for c in bool_cols:
-        df[c] = df[c].astype(bool)
+        df[c] = _read_valid(df[c], path)
     values = df.drop(columns=["time", *bool_cols])
     stretches = csvio.nan_stretches(values.isna().all(axis=1))
     df.attrs["repairs"]["all_nan_stretches"] = len(stretches)

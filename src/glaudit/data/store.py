@@ -37,6 +37,9 @@ class DataStore:
         self.origin = origin
         self.base_url = base_url
         self._verified: dict[str, tuple[int, int]] = {}
+        if origin == "mirror" and self.root.is_file():
+            raise MissingFileError(self.root, "is a file; --source (or $GLAUDIT_AGC_MIRROR) "
+                                   "must name the mirror's top directory (holding agc1/ … agc4/)")
         if origin == "mirror" and not self.root.is_dir():
             raise MissingFileError(self.root, "AGC mirror directory does not exist")
 
