@@ -133,7 +133,7 @@ def text_to_time(values: pd.Series, path: Path, column: str, *, fmt: str | None 
     """Text timestamps → tz-aware. Strings with a UTC offset are converted; naive ones are
     localized to ``tz`` (``"UTC"`` for naive UTC files)."""
     s = values.astype("string").str.strip()
-    has_offset = s.str.contains(r"(?:[+-]\d\d:\d\d|Z)$", regex=True).fillna(False)
+    has_offset = s.str.contains(r"[+-]\d\d:\d\d$", regex=True).fillna(False)
     if has_offset.any() and not has_offset[s.notna()].all():
         i = int(np.flatnonzero((~has_offset & s.notna()).to_numpy())[0])
         j = int(np.flatnonzero(has_offset.to_numpy())[0])
