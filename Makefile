@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.glaudit-installed
 PYTEST_ARGS ?=
 
-.PHONY: venv reproduce smoke test check clean-build
+.PHONY: venv reproduce smoke test check check-reproduce clean-build
 venv: $(STAMP)
 
 $(STAMP): requirements.lock pyproject.toml
@@ -28,6 +28,12 @@ smoke: venv
 
 check: venv
 	$(BIN)/glaudit data check
+
+# re-execute the notebooks that train nothing (paper profile) into a scratch folder and fail,
+# naming the table and first differing cell, when a committed table differs
+CHECK_NOTEBOOKS ?= 00_data 01_components 05_comparability 06_calibration
+check-reproduce: venv
+	$(BIN)/glaudit reproduce --check --profile paper --only $(CHECK_NOTEBOOKS)
 
 # pytest's exit code 5 ("no tests ran") is turned into a failure with a message.
 test: venv

@@ -343,3 +343,26 @@ def test_source_that_is_a_file_is_named(tmp_path):
     f.write_text("")
     with pytest.raises(MissingFileError, match="is a file"):
         open_store(f)
+
+
+def test_internal_errors_exit_1_with_a_message(monkeypatch, capsys):
+    from glaudit import cli
+
+    def bug(a):
+        raise ZeroDivisionError("division by zero")
+    monkeypatch.setattr(cli, "cmd_effects", bug)
+    assert cli.main(["effects"]) == 1
+    err = capsys.readouterr().err
+    assert "internal error (ZeroDivisionError" in err and "-v" in err and "Traceback" not in err
+
+
+def test_score_refuses_rh_as_a_fraction(tmp_path, capsys):
+    from glaudit.cli import main
+
+    p = _trace(tmp_path)
+    f = pd.read_csv(p)
+    f["rh_air"] = 0.75
+    f.to_csv(p, index=False)
+    assert main(["score", str(p), "--crop", "tomato"]) == 2
+    assert "multiply by 100" in capsys.readouterr().err
+    assert not (tmp_path / "trace_scored.csv").exists()

@@ -335,6 +335,12 @@ def main(argv: list[str] | None = None) -> int:
 
         print(f"glaudit: error: {exc}", file=sys.stderr)
         return 1 if isinstance(exc, (ReproduceError, SolverError)) else 2
+    except Exception as exc:  # a failure of ours: say so and where to look
+        if a.verbose:
+            raise
+        print(f"glaudit: internal error ({type(exc).__name__}: {exc}); rerun with -v for the "
+              "traceback and report it", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":
