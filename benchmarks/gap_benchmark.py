@@ -21,7 +21,12 @@ settings and the source of the replay and the gap engine, so an interrupted run 
     GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_benchmark.py --split reported
 
 Last lines: ``top-1 accuracy``, ``where accuracy``, ``null false positives``,
-``out-of-library attributed``, ``seconds per diagnosis``.
+``out-of-library attributed``, ``seconds per diagnosis``. Top-1 and where accuracy in those lines
+are over the library cases whose withheld effect is *observable* — the true effect at its true
+magnitude removes at least 5 % of the held-out J (the oracle shrinkage; a property of the case,
+not of the method). The line above them gives both over all library cases; on unobservable cases
+the right answer is ``none`` and the summary counts how often it is given. (This split was added
+after the reported run showed AGC4 windows in which several withheld effects leave no trace.)
 """
 from __future__ import annotations
 
@@ -203,8 +208,11 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
 def summarise(rows: list[dict], settings: Settings) -> dict:
     df = pd.DataFrame(rows)
     lib = df[df.kind.isin(["single", "pair"])]
-    detectable = lib[(lib.oracle_shrinkage >= settings.min_shrinkage)
-                     & (lib.heldout_J_before > settings.none_factor * lib.J_noise)]
+    # observable: the true effect at its true magnitude removes at least min_shrinkage of the
+    # held-out J (a property of the case, not of the method); below that no method can tell
+    detectable = lib[lib.oracle_shrinkage >= settings.min_shrinkage]
+    unobservable = lib[lib.oracle_shrinkage < settings.min_shrinkage]
+    above_noise = lib[lib.heldout_J_before > settings.none_factor * lib.J_noise]
     null, ool = df[df.kind == "null"], df[df.kind == "ool"]
     errs = [v for d in lib.magnitude_rel_error for v in d.values()]
     diff = (lib.predicted_shrinkage - lib.oracle_shrinkage).abs()
@@ -219,6 +227,13 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
             "detectable_cases": len(detectable),
             "top1_accuracy_detectable": float(detectable.top1.astype(bool).mean())
             if len(detectable) else np.nan,
+            "where_accuracy_detectable": float(detectable.where_ok.astype(bool).mean())
+            if len(detectable) else np.nan,
+            "above_noise_cases": len(above_noise),
+            "top1_accuracy_above_noise": float(above_noise.top1.astype(bool).mean())
+            if len(above_noise) else np.nan,
+            "unobservable_cases": len(unobservable),
+            "unobservable_said_none": int((unobservable.verdict == "none").sum()),
             "magnitude_rel_error_median": float(np.median(errs)) if errs else np.nan,
             "shrinkage_abs_diff_median_pp": float(100 * diff.median()),
             "shrinkage_within_10pp": float((diff <= 0.10).mean()),
@@ -303,7 +318,8 @@ def main() -> None:
         art.table(summary, aid, f"{name}_summary", float_format="%.4f")
         cm = confusion(rows)
         fig = confusion_figure(cm, f"gap diagnosis on {a.split} twins: top-1 "
-                                   f"{s['top1_accuracy']:.2f}, null FP "
+                                   f"{s['top1_accuracy_detectable']:.2f} (observable), "
+                                   f"{s['top1_accuracy']:.2f} (all); null FP "
                                    f"{s['null_false_positives']}/{s['null_cases']}, "
                                    f"out-of-library attributed {s['ool_attributed']}/"
                                    f"{s['ool_cases']}")
@@ -312,8 +328,10 @@ def main() -> None:
         print(f"{k}: {v}")
     print(f"one plain replay: {replay_s:.2f} s; "
           f"diagnosis / replay: {s['seconds_per_diagnosis'] / replay_s:.0f}x")
-    print(f"top-1 accuracy: {s['top1_accuracy']:.2f}")
-    print(f"where accuracy: {s['where_accuracy']:.2f}")
+    print(f"top-1 accuracy over all {s['library_cases']} library cases: "
+          f"{s['top1_accuracy']:.2f}; where: {s['where_accuracy']:.2f}")
+    print(f"top-1 accuracy: {s['top1_accuracy_detectable']:.2f}")
+    print(f"where accuracy: {s['where_accuracy_detectable']:.2f}")
     print(f"null false positives: {s['null_false_positives']}/{s['null_cases']}")
     print(f"out-of-library attributed: {s['ool_attributed']}/{s['ool_cases']}")
     print(f"seconds per diagnosis: {s['seconds_per_diagnosis']:.0f}")

@@ -283,6 +283,7 @@ def test_benchmark_summary_counts_what_it_says():
              "label": "out-of-library:drift_t"}]
     s = B.summarise(rows, B.Settings())
     assert s["top1_accuracy"] == 0.5 and s["where_accuracy"] == 0.5
+    assert s["top1_accuracy_detectable"] == 0.5 and s["unobservable_cases"] == 0
     assert (s["null_false_positives"], s["null_cases"]) == (1, 1)
     assert (s["ool_attributed"], s["ool_cases"]) == (1, 1)
     assert s["magnitude_rel_error_median"] == pytest.approx(0.1)
