@@ -78,3 +78,27 @@ def test_comparability_on_a_local_time_zone_context(store):
     ctx = contract.load_context(store, "agc3-exp1/CVA/d001/impute")
     d = M.distances(ctx, K.warm_start_default())
     assert len(d) == 14
+
+
+def test_committed_searches_are_found_under_the_current_key(store):
+    """The paper profile's searches (all contexts, and the AGC2 subset of 06) are committed in
+    the run cache under the key of the current code: notebooks reuse them, never recompute."""
+    from glaudit.data.contract import list_contexts
+    from glaudit.paths import ROOT
+    from glaudit.profiles import get_profile
+
+    p = get_profile("paper").parameters("06_calibration")
+    spec = K.SearchSpec(n_candidates=p["n_candidates"], seed=p["search_seed"])
+    ids = list(list_contexts(store)["id"])
+    folder = ROOT / "data" / "runs" / "calibration"
+    for subset in (ids, [i for i in ids if i.startswith("agc2/")]):
+        assert (folder / f"{K.search_key(subset, spec)}.pkl").is_file()
+
+
+def test_search_key_follows_the_code(monkeypatch):
+    from glaudit import provenance
+
+    spec = K.SearchSpec(n_candidates=3)
+    before = K.search_key(["a"], spec)
+    monkeypatch.setattr(provenance, "source_fingerprint", lambda files: "changed-code")
+    assert K.search_key(["a"], spec) != before

@@ -200,19 +200,29 @@ def near_bounds(values: dict, tol: float = 0.05) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+#: The code a search result depends on (package paths): changing any of it re-keys the cache,
+#: so a cached search and a recomputed one cannot differ.
+SEARCH_CODE = ("replay.py", "physics.py", "calibrate.py", "data/contract.py", "data/teams.py",
+               "data/readers.py", "data/csvio.py")
+
+
 def search_key(ids: list[str], spec: SearchSpec) -> str:
     import hashlib
     import json
     from dataclasses import asdict
 
-    blob = json.dumps({"contexts": list(ids), "spec": asdict(spec), "schema": 3}, sort_keys=True)
+    from glaudit.provenance import source_fingerprint
+
+    blob = json.dumps({"contexts": list(ids), "spec": asdict(spec), "schema": 3,
+                       "code": source_fingerprint(SEARCH_CODE)}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
 def cached_search(store, ids: list[str], spec: SearchSpec = SearchSpec(), *, cache=None,
                   n_jobs: int = 2) -> SearchResult:
-    """:func:`search` over the contexts named by ``ids``, cached by (ids, spec) under
-    ``<run cache>/calibration/<hash>.pkl`` so notebooks 05, 06 and 10 share one search."""
+    """:func:`search` over the contexts named by ``ids``, cached by (ids, spec, the source of
+    :data:`SEARCH_CODE`) under ``<run cache>/calibration/<hash>.pkl`` so notebooks 05, 06 and 10
+    share one search, and a code change that could alter it makes a new one."""
     import pickle
     from pathlib import Path
 

@@ -425,14 +425,6 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
 
 
 def provenance() -> dict:
-    from importlib.metadata import PackageNotFoundError, version
+    from glaudit.provenance import record
 
-    from glaudit.reproduce import commit_id
-
-    libs = {}
-    for name in ("glaudit", "gl-gym", "casadi", "numpy", "scipy", "pandas", "joblib"):
-        try:
-            libs[name] = version(name)
-        except PackageNotFoundError:
-            libs[name] = None
-    return {"commit": commit_id(), "versions": libs}
+    return record()
