@@ -366,3 +366,18 @@ def test_score_refuses_rh_as_a_fraction(tmp_path, capsys):
     assert main(["score", str(p), "--crop", "tomato"]) == 2
     assert "multiply by 100" in capsys.readouterr().err
     assert not (tmp_path / "trace_scored.csv").exists()
+
+
+def test_interrupted_export_leaves_nothing_behind(mirror, tmp_path, monkeypatch, capsys):
+    from glaudit.cli import main
+    from glaudit.data import contract as K
+
+    def interrupted(ctx, directory):
+        (directory / "weather.csv").write_text("partial")
+        raise KeyboardInterrupt
+    monkeypatch.setattr(K, "write_context_dir", interrupted)
+    out = tmp_path / "ctx"
+    assert main(["export-context", "--source", str(mirror), "agc4/Trigger/d001/impute",
+                 str(out)]) == 130
+    assert capsys.readouterr().err.strip() == "glaudit: interrupted"
+    assert list(tmp_path.iterdir()) == []
