@@ -267,16 +267,19 @@ def list_contexts(store: DataStore, sources: list[str] | None = None,
             tables = replay_tables(store, source, team)
             for policy in POLICIES:
                 for _, w in select_windows(tables, policy, spec).iterrows():
-                    rows.append({"id": f"{source}/{team}/d{int(w['start_day']):03d}/{policy}",
-                                 "source": source, "team": team, "crop": tables.crop,
-                                 "policy": policy, "start_day": int(w["start_day"]),
-                                 "start": w["start"], "end": w["end"],
-                                 "rows_fraction": w[f"rows_fraction_{policy}"],
-                                 "boiler_support": w["boiler_support"],
-                                 "co2_support": w["co2_support"]})
+                    rows.append(_window_record(tables, policy, w))
     df = pd.DataFrame(rows)
     df.attrs["omitted"] = omitted
     return df
+
+
+def _window_record(tables: ReplayTables, policy: str, w: pd.Series) -> dict:
+    """One row of a context listing: a team's window under a policy."""
+    return {"id": f"{tables.source}/{tables.team}/d{int(w['start_day']):03d}/{policy}",
+            "source": tables.source, "team": tables.team, "crop": tables.crop,
+            "policy": policy, "start_day": int(w["start_day"]), "start": w["start"],
+            "end": w["end"], "rows_fraction": w[f"rows_fraction_{policy}"],
+            "boiler_support": w["boiler_support"], "co2_support": w["co2_support"]}
 
 
 def _omitted(store: DataStore, sources: list[str] | None) -> list[dict]:
@@ -304,13 +307,7 @@ def all_windows(store: DataStore, sources: list[str] | None = None,
             for policy in POLICIES:
                 picked = set(select_windows(tables, policy, spec).get("start_day", []))
                 for _, w in cand[cand[policy]].iterrows() if len(cand) else []:
-                    rows.append({"id": f"{source}/{team}/d{int(w['start_day']):03d}/{policy}",
-                                 "source": source, "team": team, "crop": tables.crop,
-                                 "policy": policy, "start_day": int(w["start_day"]),
-                                 "start": w["start"], "end": w["end"],
-                                 "rows_fraction": w[f"rows_fraction_{policy}"],
-                                 "boiler_support": w["boiler_support"],
-                                 "co2_support": w["co2_support"],
+                    rows.append({**_window_record(tables, policy, w),
                                  "selected": int(w["start_day"]) in picked})
     df = pd.DataFrame(rows)
     df.attrs["omitted"] = omitted
