@@ -211,7 +211,7 @@ def cmd_reproduce(a) -> int:
     import os
 
     from glaudit.reproduce import run
-    from glaudit.train import SCHEDULER_ENV
+    from glaudit.executor import SCHEDULER_ENV
 
     if a.scheduler:
         os.environ[SCHEDULER_ENV] = a.scheduler  # the notebooks' sweeps inherit it

@@ -23,7 +23,7 @@ import pandas as pd
 from glaudit import components as C
 from glaudit.sim import CONTROLS, EnvSpec, make_audit_env, physical_state
 
-SCHEDULER_ENV = "GLAUDIT_DASK_SCHEDULER"
+from glaudit.executor import parallel_map
 SCHEMA = 1  # bump when what a run computes changes, so old cache entries are not reused
 
 
@@ -427,23 +427,9 @@ def run_sweep(specs: list[RunSpec], cache: Path, *, n_jobs: int | None = None,
     tasks starting roughly in submission order (the shorter run is submitted first), which is
     Dask's default FIFO-like behaviour for independent tasks. Results are returned in the order
     of ``specs``."""
-    from joblib import Parallel, delayed, parallel_config
-    from tqdm.auto import tqdm
-
-    scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
-    n_jobs = n_jobs or os.cpu_count() or 1
     order = continuation_order(list(specs))
-    todo = [delayed(_train_one)(s, str(cache), after) for s, after in order]
-    if scheduler:
-        from dask.distributed import Client
-
-        with Client(scheduler), parallel_config(backend="dask"):
-            done = Parallel(return_as="list")(todo)
-    elif n_jobs == 1:
-        done = [_train_one(s, str(cache), after) for s, after in tqdm(order, desc="runs")]
-    else:
-        done = list(tqdm(Parallel(n_jobs=n_jobs, return_as="generator")(todo),
-                         total=len(order), desc="runs"))
+    done = parallel_map(_train_one, [(s, str(cache), after) for s, after in order],
+                        n_jobs=n_jobs, desc="runs", scheduler=scheduler)
     by_key = {s.key(): r for (s, _), r in zip(order, done)}
     return [by_key[s.key()] for s in specs]
 
