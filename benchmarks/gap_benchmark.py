@@ -96,11 +96,11 @@ class Case:
 
 
 def code_hash() -> str:
-    h = hashlib.sha256()
-    src = paths.ROOT / "src" / "glaudit"
-    for p in sorted([src / "replay.py", src / "physics.py", *sorted((src / "gap").glob("*.py"))]):
-        h.update(p.read_bytes())
-    return h.hexdigest()[:12]
+    """Fingerprint of the replay and the gap engine: a change to either re-runs every case."""
+    from glaudit.provenance import source_fingerprint
+
+    gap = sorted(f"gap/{p.name}" for p in (paths.ROOT / "src" / "glaudit" / "gap").glob("*.py"))
+    return source_fingerprint(("replay.py", "physics.py", *gap))
 
 
 def cases(split: str) -> list[Case]:

@@ -251,18 +251,6 @@ def where(table: pd.DataFrame) -> dict:
     return {"channel": top["channel"], "regime": top["regime"]}
 
 
-def cell_sums(fr: Frame, sim: dict, rows: np.ndarray) -> dict:
-    """(channel, regime) -> sum of squared residuals in objective units over ``rows``."""
-    out = {}
-    for c in J_CHANNELS:
-        m = rows & fr.valid[c] & np.isfinite(sim[c])
-        z2 = np.where(m, ((sim[c] - fr.obs[c]) / SCALES[c]) ** 2, 0.0)
-        for label, (_, mk) in fr.regimes.items():
-            if (m & mk).any():
-                out[(c, label)] = float(z2[m & mk].sum())
-    return out
-
-
 def cell_means(fr: Frame, values: dict, rows: np.ndarray) -> np.ndarray:
     """Mean of ``values[c] / scale_c`` in every (J channel, regime other than all) cell."""
     out = []

@@ -29,11 +29,12 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
 from __future__ import annotations
 
 import hashlib
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 import pandas as pd
 
+from glaudit import provenance
 from glaudit import replay as R
 from glaudit.data.contract import Context
 from glaudit.errors import DataError, GlauditError
@@ -224,7 +225,6 @@ class _Judged:
     evaluations: int
     failures: int
     supported: bool = False
-    cells: list = field(default_factory=list)
 
 
 def _judge(fr, fit, base_sse, sim_base, weights, hob, settings) -> _Judged:
@@ -242,6 +242,11 @@ def _judge(fr, fit, base_sse, sim_base, weights, hob, settings) -> _Judged:
 def _passes(c: _Judged, gap_ok: bool, settings: Settings) -> bool:
     return bool(gap_ok and np.isfinite(c.ci_low) and c.ci_low > 0
                 and c.shrinkage >= settings.min_shrinkage)
+
+
+def _heldout_j(sse: tuple) -> float:
+    """Held-out J from the per-block (sse, count) of :func:`glaudit.gap.cells.block_sse`."""
+    return float(C.j_from_sse(sse[0].sum(0), sse[1].sum(0)))
 
 
 def _forward_step(ctx, fp, fr, selected: dict, pool: list[str], current_sse, weights, hob,
@@ -263,7 +268,7 @@ def _forward_step(ctx, fp, fr, selected: dict, pool: list[str], current_sse, wei
             best = (f, point, lo, hi)
     if best is None:
         return None
-    j_cur = float(C.j_from_sse(current_sse[0][hob].sum(0), current_sse[1][hob].sum(0)))
+    j_cur = _heldout_j(current_sse)
     gain = best[1] * j_cur / j_before  # the step's held-out J reduction as a share of J_before
     if best[2] > 0 and gain >= settings.min_step_gain:
         return best
@@ -316,7 +321,8 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     hob = np.unique(fr.block[fr.heldout])
     weights = C.bootstrap_weights(len(hob), settings.n_boot, settings.seed + 1)
     base_sse = C.block_sse(fr, sim0, fr.heldout)
-    j_before = C.objective(fr, sim0, "heldout")["J"]
+    ch_before = C.objective(fr, sim0, "heldout")
+    j_before = ch_before["J"]
     gap_ok = j_before > settings.none_factor * j_noise
 
     fits = parallel_map(fit_task, [(ctx, fp, n, {}, settings) for n in chosen],
@@ -349,8 +355,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         if selected:
             current_sse = C.block_sse(fr, current_sim, fr.heldout)
             while len(selected) < settings.max_effects:
-                j_cur = float(C.j_from_sse(current_sse[0].sum(0), current_sse[1].sum(0)))
-                if j_cur <= settings.none_factor * j_noise:
+                if _heldout_j(current_sse) <= settings.none_factor * j_noise:
                     break  # what is left is within measurement noise
                 pool = [c.effect for c in judged if c.effect not in selected
                         and np.isfinite(c.shrinkage) and c.shrinkage > 0][:settings.pool]
@@ -366,7 +371,8 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     for c in judged:
         c.supported = c.effect in selected
 
-    j_after = C.objective(fr, current_sim, "heldout")["J"]
+    ch_after = C.objective(fr, current_sim, "heldout")
+    j_after = ch_after["J"]
     explained = (j_before - j_after) / (j_before - j_noise) if j_before > j_noise else 0.0
     where = C.where(gap_map)
     if not selected:
@@ -377,8 +383,6 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         verdict_effect = "unexplained"
     shrink = 1.0 - j_after / j_before if j_before > 0 else 0.0
     cell_rows = cell_shrinkage(fr, sim0, current_sim, weights, settings.level)
-    ch_before = C.objective(fr, sim0, "heldout")
-    ch_after = C.objective(fr, current_sim, "heldout")
     candidates = []
     for rank, c in enumerate(judged, 1):
         e = E.get(c.effect)
@@ -420,11 +424,5 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                      "objective": "J = RMSE(T)/5 + RMSE(RH)/20 + RMSE(CO2)/500, hourly",
                      "halves": "scoring: hours before split_time; held out: the rest"},
         "solver_failures": int(sum(c.failures for c in judged)),
-        **provenance(),
+        **provenance.record(),
     }
-
-
-def provenance() -> dict:
-    from glaudit.provenance import record
-
-    return record()
