@@ -205,9 +205,6 @@ class Scenario:
     weather: list[Callable[[np.ndarray], np.ndarray]] = field(default_factory=list)
     observe: list[Callable[[pd.DataFrame], pd.DataFrame]] = field(default_factory=list)
 
-    def changes_dynamics(self) -> bool:
-        return bool(self.params or self.weather)
-
 
 @dataclass
 class ReplayResult:
