@@ -31,7 +31,7 @@ check: venv
 
 # re-execute the notebooks that train nothing (paper profile) into a scratch folder and fail,
 # naming the table and first differing cell, when a committed table differs
-CHECK_NOTEBOOKS ?= 00_data 01_components 05_comparability 06_calibration
+CHECK_NOTEBOOKS ?= 00_data 01_components 05_comparability 06_calibration 08_agc_scoring
 check-reproduce: venv
 	$(BIN)/glaudit reproduce --check --profile paper --only $(CHECK_NOTEBOOKS)
 

@@ -76,3 +76,15 @@ def test_sweep_row_units():
     row = audit.sweep_row("x", 0.5, [tr, tr], season_days=2)
     assert row["reward_mean"] == pytest.approx(0.55) and row["reward_sd"] == 0
     assert row["proxy_mean"] == pytest.approx(-0.15)  # per-season sum / days, mean of start days
+
+
+def test_the_rule_floor_does_not_depend_on_the_seed():
+    from glaudit.train import RunSpec
+
+    a = RunSpec(config="component_tomato", seed=1, total_steps=1, start_days=(120, 240),
+                season_days=1)
+    b = RunSpec(config="component_tomato", seed=987, total_steps=1, start_days=(120, 240),
+                season_days=1)
+    fa, fb = audit.rule_floor(a), audit.rule_floor(b)
+    assert fa["native_return"] == fb["native_return"]
+    assert fa == fb

@@ -39,7 +39,9 @@ def test_smoke_profile_runs_every_notebook_and_writes_manifests(mirror, tmp_path
     assert {"S1a", "tab:component_reward_terms", "fig:diagnostic_workflow", "tab:500k", "figS1",
             "fig:co2_bins", "S12", "S1", "S2", "S3", "S4", "S6", "figS2",
             "tab:calibration_params", "S14", "tab:calibration_first_gates", "S7",
-            "fig:calibration_curve", "figS3", "S8", "S9", "ext:calibration_subset"} <= ids
+            "fig:calibration_curve", "figS3", "S8", "S9", "ext:calibration_subset",
+            "fig:real_log_bridge", "S13", "tab:rule_fidelity", "fig:rule_fidelity_delta", "S5",
+            "S10", "S11"} <= ids
 
 
 def _notebook(path, code):

@@ -160,6 +160,23 @@ def _load_one_context(a):
     return load_context(open_store(a.source), a.context)
 
 
+def cmd_claims(a) -> int:
+    from pathlib import Path
+
+    from glaudit import claims, paths
+
+    t = claims.evaluate(Path(a.tables) if a.tables else paths.TABLES, a.notebook)
+    if a.json:
+        print(json.dumps(t.to_dict("records"), indent=1))
+        return 0
+    for r in t.itertuples():
+        print(f"{r.verdict:16} {r.id:45} ours {r.ours} | preprint {r.preprint}\n"
+              f"{'':16} {r.reason}")
+    counts = t["verdict"].value_counts()
+    print(f"{len(t)} claims: " + ", ".join(f"{n} {v}" for v, n in counts.items()))
+    return 0
+
+
 def cmd_twin(a) -> int:
     from glaudit.gap.effects import parse_assignment
     from glaudit.gap.twin import make_twin, write_twin
@@ -263,6 +280,12 @@ def build_parser() -> argparse.ArgumentParser:
     ef.add_argument("--json", action="store_true", help="list of {name, description, units, "
                     "low, high, default}")
     ef.set_defaults(func=cmd_effects)
+
+    cl = sub.add_parser("claims", help="every preprint claim with our value and its verdict")
+    cl.add_argument("--json", action="store_true", help="a JSON list of claim records")
+    cl.add_argument("--tables", help="folder of the tables to judge (default: tables/)")
+    cl.add_argument("--notebook", help="only the claims of one notebook, e.g. 08_agc_scoring")
+    cl.set_defaults(func=cmd_claims)
 
     tw = sub.add_parser("twin", help="a synthetic log of a real context with known effects, "
                         "as a contract directory")

@@ -24,11 +24,10 @@ from glaudit.stats import wasserstein as wasserstein_distance
 from glaudit.data.contract import Context
 
 PIPE_SPAN = 30.0  # °C of pipe excess for a fully open boiler valve (heating proxy)
-CROP_FOR_SCORING = {"lettuce": "tomato"}  # no lettuce setpoints in Table S1a: tomato's are used
 
 
 def _crop(ctx: Context) -> str:
-    return CROP_FOR_SCORING.get(ctx.crop, ctx.crop)
+    return C.scoring_crop(ctx.crop)
 
 
 def side_frame(ctx: Context, states: pd.DataFrame, t_pipe: pd.Series) -> pd.DataFrame:

@@ -31,6 +31,14 @@ from glaudit.errors import ConfigError
 SETPOINTS = {"tomato": (21.5, 18.5), "cherry_tomato": (21.5, 18.5), "cucumber": (24.0, 19.0)}
 #: Daily radiation-sum thresholds (MJ m-2 d-1) of the AGC-log CO2 and light gates.
 LIGHT_THRESHOLD = {"tomato": 5.0, "cherry_tomato": 5.0, "cucumber": 3.0}
+#: Crops of logged data that Table S1a gives no setpoints for, scored with another crop's:
+#: AGC3 lettuce with tomato's (our choice, beyond the preprint; comparability and log scoring).
+CROP_FOR_SCORING = {"lettuce": "tomato"}
+
+
+def scoring_crop(crop: str) -> str:
+    """The crop whose setpoints and thresholds score logs of ``crop``."""
+    return _crop(CROP_FOR_SCORING.get(crop, crop))
 DAY_RADIATION = 50.0  # W m-2
 
 #: Coefficients Table S1a leaves open, chosen once and kept fixed (documented in S1a).
@@ -449,6 +457,34 @@ def read_trace(path) -> pd.DataFrame:
 DAILY_KEYS = ("t_air_day", "t_air_night", "t_air_mean", "rh_mean", "co2_day_mean", "co2_dosing",
               "vent_mean", "screen_day_mean", "screen_night_mean", "lamp_hours", "pipe_excess",
               "heat_energy", "radiation_sum", "t_out_mean")
+
+
+#: The daily-summary columns each daily proxy reads; ``a|b`` means either will do (the first
+#: where logged, else the second, as the proxy functions fall back). A proxy is computable on a
+#: day only when each of its groups has a finite value (see :func:`daily_available`).
+DAILY_INPUTS = {
+    "temperature_comfort": ("t_air_day|t_air_night",),
+    "temperature_direction": ("t_air_day|t_air_night", "heat_energy|pipe_excess", "vent_mean"),
+    "co2_direction": ("co2_dosing", "vent_mean", "radiation_sum", "co2_day_mean"),
+    "humidity_vpd": ("t_air_mean", "rh_mean"),
+    "light": ("lamp_kwh|lamp_hours", "radiation_sum"),
+    "screen": ("screen_day_mean", "screen_night_mean", "radiation_sum", "t_air_day"),
+    "actuation_proxy": ("heat_energy|pipe_excess", "co2_dosing", "lamp_kwh|lamp_hours",
+                        "t_out_mean", "radiation_sum"),
+}
+
+
+def daily_available(daily: pd.DataFrame, name: str) -> pd.Series:
+    """Boolean per day: every input group of component ``name``'s daily proxy is finite."""
+    ok = pd.Series(True, index=daily.index)
+    for group in DAILY_INPUTS[component(name).name]:
+        cols = group.split("|")
+        have = pd.Series(False, index=daily.index)
+        for c in cols:
+            if c in daily.columns:
+                have |= pd.to_numeric(daily[c], errors="coerce").notna()
+        ok &= have
+    return ok
 
 
 def score_daily(daily: pd.DataFrame, crop: str, names=NAMES) -> pd.DataFrame:

@@ -55,3 +55,35 @@ CALIBRATION_GATES_MEAN = {"delta_J": 1.376, "delta_T_rmse": 0.184, "delta_RH_rms
 CALIBRATION_CONTEXTS = ("AICU", "Automatoes", "Digilog", "Reference")  # AGC2 teams selected
 WASSERSTEIN = {"timestep": (0.01677, 0.01389), "daily_sum": (1.19748, 0.97708),
                "rows_improved": (62, 112)}
+#: Real-log bridge (results text and Table S13): (dataset, score) -> rho, asymptotic p,
+#: permutation p (None where the preprint gives none), n.
+BRIDGE = {
+    ("agc1", "composite"): (0.829, 0.042, 0.058, 6),
+    ("agc2", "composite"): (0.200, None, None, 6),
+    ("agc4", "composite"): (0.029, None, None, 6),
+    ("agc2", "co2_direction"): (0.657, 0.156, 0.175, 6),
+    ("agc2", "actuation_proxy"): (0.771, 0.072, 0.103, 6),
+    ("agc4", "co2_direction"): (0.829, 0.042, 0.058, 6),
+    ("pooled", "composite"): (0.467, 0.050, 0.053, 18),
+}
+BRIDGE_CI = {("agc1", "composite"): (0.000, 1.000), ("pooled", "composite"): (-0.016, 0.858)}
+BRIDGE_DELTA_RHO_AGC1 = 0.172  # conditional prior minus "an earlier physics-prior variant"
+BRIDGE_Q_STRONGEST = 0.101     # BH-FDR q of the strongest signals
+#: tab:rule_fidelity / Table S5: actuator -> (component R2, scalar R2, component top feature,
+#: scalar top feature), default simulator, depth-4 trees.
+RULE_FIDELITY = {
+    "uBoil": (0.762, 0.734, "RHair", "PAR total"),
+    "uCO2": (0.764, 0.753, "VPD", "VPD"),
+    "uThScr": (0.835, 0.652, "VPD", "hour sine"),
+    "uVent": (0.688, 0.657, "outside RH", "VPD"),
+    "uLamp": (0.838, 0.631, "wind speed", "wind speed"),
+    "uBlScr": (0.750, 0.592, "radiation", "radiation"),
+}
+#: Table S10 (calibrated simulator): metric -> (scalar, component).
+S10 = {"tree_r2": (0.945, 0.943), "forest_r2": (0.951, 0.956), "finite_rows": (2592, 2592),
+       "failures": (0, 0)}
+#: Table S11: (configuration, depth) -> (runs, mean actuator R2, mean actuator MAE).
+S11 = {("component", 2): (3, 0.920, 0.0304), ("component", 3): (3, 0.934, 0.0240),
+       ("component", 4): (3, 0.942, 0.0213), ("component", 5): (3, 0.949, 0.0191),
+       ("scalar", 2): (3, 0.921, 0.0264), ("scalar", 3): (3, 0.933, 0.0200),
+       ("scalar", 4): (3, 0.941, 0.0172), ("scalar", 5): (3, 0.946, 0.0151)}

@@ -116,10 +116,14 @@ def physical_state(env) -> dict:
 
 
 def current_weather(env) -> dict:
-    """Outside weather driving the env's current step: radiation W m-2, t_out °C."""
+    """Outside weather driving the env's current step: radiation W m-2, t_out °C, rh_out %
+    (from gl-gym's outside vapour pressure) and wind m s-1."""
+    from gl_gym.environments.utils import vaporPres2rh
+
     e = env.unwrapped
     d = e.weather_data[min(e.timestep, len(e.weather_data) - 1)]
-    return {"radiation": float(d[0]), "t_out": float(d[1])}
+    return {"radiation": float(d[0]), "t_out": float(d[1]),
+            "rh_out": float(vaporPres2rh(float(d[1]), float(d[2]))), "wind": float(d[4])}
 
 
 class ResidualRuleWrapper(gym.Wrapper):

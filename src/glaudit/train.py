@@ -101,7 +101,8 @@ def rollout(env, policy=None, *, seed: int = 0, label: str = "") -> pd.DataFrame
         obs, reward, term, trunc, info = env.step(action)
         row = {"step": step, "time": start + pd.Timedelta(seconds=(step + 1) * e.dt),
                "reward": float(reward), "native_reward": info["native_reward"],
-               "radiation": info["radiation"], "t_out": info["t_out"]}
+               "radiation": info["radiation"], "t_out": info["t_out"],
+               "rh_out": info["rh_out"], "wind": info["wind"]}
         row.update(physical_state(env))
         row["hour"] = float(env.unwrapped.hour_of_day)
         for i, c in enumerate(CONTROLS):
@@ -175,7 +176,7 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
     run = Path(cache) / spec.key()
     result = run / "result.json"
     if result.is_file():
-        if not (run / "trace.csv.gz").is_file():  # traces are not committed: re-evaluate
+        if not trace_is_current(run / "trace.csv.gz"):  # traces are not committed: re-evaluate
             model = PPO.load(str(run / "model.zip"), device="cpu")
             norm = VecNormalize.load(str(run / "vecnormalize.pkl"), _make_vec(spec))
             evaluate_policy(spec, model, norm).to_csv(run / "trace.csv.gz", index=False)
@@ -232,6 +233,25 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
     for p in (ck_model, ck_norm, ck_curve):
         p.unlink(missing_ok=True)
     return out
+
+
+#: Columns a trace written by older code may lack; such a trace is re-made from the model.
+TRACE_LATER_COLUMNS = ("rh_out", "wind")
+
+
+def trace_is_current(path: Path) -> bool:
+    """The trace file exists, is readable and holds every column :func:`rollout` writes today
+    (a trace is derived from the saved model, so anything else is simply re-made)."""
+    import gzip
+
+    if not Path(path).is_file():
+        return False
+    try:
+        cols = set(pd.read_csv(path, nrows=0).columns)
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, gzip.BadGzipFile, EOFError,
+            OSError, UnicodeDecodeError):
+        return False
+    return all(c in cols for c in TRACE_LATER_COLUMNS)
 
 
 def run_state(spec: RunSpec, cache: Path) -> str:
