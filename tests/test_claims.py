@@ -46,7 +46,7 @@ def _copy_tables(tmp_path, names):
 
 
 def test_a_verdict_changes_when_its_input_crosses_the_tolerance(tmp_path):
-    d = _copy_tables(tmp_path, ["tab_500k", "S7_gates", "S12_co2_timing"])
+    d = _copy_tables(tmp_path, ["tab_500k", "S7_calibration_first_gates", "S12_co2_timing"])
     before = claims.evaluate(d).set_index("id")["verdict"]
     assert before["learnability.component_tomato.margin"] == claims.HOLDS
     t = pd.read_csv(d / "tab_500k.csv")
@@ -57,10 +57,9 @@ def test_a_verdict_changes_when_its_input_crosses_the_tolerance(tmp_path):
     t2 = pd.read_csv(d / "S12_co2_timing.csv")
     t2.loc[t2.replay_seed == 456, "contrast_margin"] = 0.01  # now the preprint's sign
     t2.to_csv(d / "S12_co2_timing.csv", index=False)
-    g = pd.read_csv(d / "S7_gates.csv")
-    g.loc[g.criterion == "selected candidate passes the gate", "value"] = "True"
-    g.loc[g.criterion == "contexts with lower validation J", "value"] = "30/40"
-    g.to_csv(d / "S7_gates.csv", index=False)
+    g = pd.read_csv(d / "S7_calibration_first_gates.csv")
+    g.loc[g.gate == "calibration-first gate", "passed"] = True
+    g.to_csv(d / "S7_calibration_first_gates.csv", index=False)
     after = claims.evaluate(d).set_index("id")["verdict"]
     assert after["learnability.component_tomato.margin"] == claims.DIFFERS
     assert before["co2_timing.seed456.contrast"] == claims.DIFFERS

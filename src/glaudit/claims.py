@@ -219,9 +219,9 @@ for _comp, _val in PP.S2.items():
 # ------------------------------------------------------------------ 05 comparability
 def _w1(scale: str, pre_key: str):
     def judge(T):
-        t = T.get("S6_comparability")
+        t = T.get("ext_comparability_rows")
         if t is None:
-            return _missing("S6_comparability", "05_comparability")
+            return _missing("ext_comparability_rows", "05_comparability")
         g = t[t["scale"] == scale]
         a, b = float(g["w1_default"].mean()), float(g["w1_candidate"].mean())
         pa, pb = PP.WASSERSTEIN[pre_key]
@@ -233,11 +233,49 @@ def _w1(scale: str, pre_key: str):
 
 
 for _scale, _key in (("timestep", "timestep"), ("daily_sum", "daily_sum")):
-    register(Claim(f"comparability.w1_{_scale}", "S6", "05_comparability",
+    register(Claim(f"comparability.w1_{_scale}", "S7", "05_comparability",
                    f"The calibrated candidate moves the components' {_scale} distributions "
-                   "closer to the logs (mean Wasserstein-1 decreases).",
+                   "closer to the logs (E1: mean Wasserstein-1 decreases).",
                    "holds when our mean W1 decreases, as the preprint's (sign only)",
-                   ("S6_comparability",), _w1(_scale, _key)))
+                   ("ext_comparability_rows",), _w1(_scale, _key)))
+
+
+def _s6_top(T):
+    t = T.get("S6_original_w1")
+    if t is None:
+        return _missing("S6_original_w1", "05_comparability")
+    top = t.sort_values("original_w1", ascending=False).iloc[0]
+    pre = max(PP.S6_ORIGINAL_W1, key=PP.S6_ORIGINAL_W1.get)
+    ok = top["component"] == pre
+    return Verdict(f"{top['component']} {top['original_w1']:.3f}",
+                   f"{pre} {PP.S6_ORIGINAL_W1[pre]:.3f}", HOLDS if ok else DIFFERS,
+                   f"largest original (unmatched-scale) W1: ours {top['component']}, preprint {pre}")
+
+
+register(Claim("comparability.original_w1_top", "S6", "05_comparability",
+               "Before scale matching, temperature comfort dominates the component gap "
+               "(aggregation-scale contamination: 96 summed timestep scores vs a daily proxy).",
+               "holds when our largest original W1 is the preprint's component",
+               ("S6_original_w1",), _s6_top))
+
+
+def _s6_matched(T):
+    t = T.get("S6_original_w1")
+    if t is None:
+        return _missing("S6_original_w1", "05_comparability")
+    r = t.set_index("component").loc["Temperature comfort"]
+    ok = r["matched_w1"] < r["original_w1"]
+    return Verdict(f"{r['original_w1']:.3f} -> {r['matched_w1']:.3f}", "reduced",
+                   HOLDS if ok else DIFFERS,
+                   "temperature-comfort W1 " + ("falls" if ok else "does not fall") +
+                   " when the simulator's daily mean replaces its 96-step sum")
+
+
+register(Claim("comparability.matched_scale", "S6", "05_comparability",
+               "Matching the aggregation scale (daily mean instead of the 96-step sum) removes "
+               "most of the temperature-comfort gap.",
+               "holds when the matched-scale W1 is below the original W1",
+               ("S6_original_w1",), _s6_matched))
 
 
 # ------------------------------------------------------------------ 06 calibration
@@ -264,23 +302,23 @@ for _col, _key, _what in (("delta_J", "delta_J", "validation J"),
 
 
 def _gate(T):
-    t = T.get("S7_gates")
+    t = T.get("S7_calibration_first_gates")
     if t is None:
-        return _missing("S7_gates", "06_calibration")
-    v = t.set_index("criterion")["value"]
-    passed = str(v.get("selected candidate passes the gate", "")).strip() == "True"
-    improved = str(v.get("contexts with lower validation J", ""))
-    ok = passed and "/" in improved and int(improved.split("/")[0]) * 2 > int(improved.split("/")[1])
-    return Verdict(f"gate {'passed' if ok else 'failed'} ({improved} contexts improve; guard "
-                   f"{'passes' if passed else 'fails'})", "gate passed", HOLDS if ok else DIFFERS,
-                   "the preprint's gate: validation J improves on most contexts and the 1 °C "
-                   "temperature guard holds on every context")
+        return _missing("S7_calibration_first_gates", "05_comparability")
+    t = t.set_index("gate")
+    ok = str(t.loc["calibration-first gate", "passed"]).strip() == "True"
+    rollout, guard = t.loc["C4b state rollout", "ours"], t.loc["C4b temperature guard", "ours"]
+    return Verdict(f"gate {'passed' if ok else 'failed'} (rollout: {rollout}; guard: {guard})",
+                   f"gate passed (rollout: {t.loc['C4b state rollout', 'preprint']}; guard: "
+                   f"{t.loc['C4b temperature guard', 'preprint']})", HOLDS if ok else DIFFERS,
+                   "the preprint's gate: validation J improves on most contexts and no "
+                   "context's validation temperature RMSE worsens by more than 1 °C")
 
 
-register(Claim("calibration.gate", "S7", "06_calibration",
+register(Claim("calibration.gate", "S7", "05_comparability",
                "The selected candidate passes the calibration-first gate.",
                "holds when J improves on most contexts and the temperature guard holds",
-               ("S7_gates",), _gate))
+               ("S7_calibration_first_gates",), _gate))
 
 
 # ------------------------------------------------------------------ 07 actuation sweep
@@ -460,8 +498,8 @@ register(Claim("calibration.near_bounds", "S14", "06_calibration",
 #: Artifacts that display the claims of another artifact (a figure of a table's numbers).
 SHOWS = {"fig:real_log_bridge": "S13", "fig:rule_fidelity_delta": "tab:rule_fidelity",
          "S5": "tab:rule_fidelity", "fig:co2_bins": "S12", "figS3": "tab:calibration_first_gates",
-         "fig:calibration_curve": "tab:calibration_first_gates", "S6": "S6",
-         "figS2": "S6", "tab:calibration_params": "S14"}
+         "fig:calibration_curve": "tab:calibration_first_gates", "figS2": "S6",
+         "tab:calibration_params": "S14"}
 
 
 # ------------------------------------------------------------------ evaluation

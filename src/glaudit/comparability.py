@@ -108,3 +108,54 @@ def aggregation_artifact(ctx: Context, daily_log: pd.DataFrame) -> pd.DataFrame:
                          "sim_daily_mean": matched.loc[date, comp],
                          "log_daily_proxy": proxy.loc[date, comp]})
     return pd.DataFrame(rows)
+
+
+def original_w1(agg: pd.DataFrame) -> pd.DataFrame:
+    """``S6``: per component, W1 between the AGC-log daily proxies and the simulator's daily
+    scores summed over 96 quarter-hours (the preprint's *original*, aggregation-contaminated
+    comparison) and the same with the simulator's matched daily mean, pooled over the days of
+    every context in ``agg`` (:func:`aggregation_artifact` frames)."""
+    rows = []
+    for comp in C.NAMES:
+        g = agg[agg["component"] == comp]
+        rows.append({"component": C.component(comp).title, "days": int(len(g)),
+                     "original_w1": wasserstein_distance(g["log_daily_proxy"], g["sim_summed_96"]),
+                     "matched_w1": wasserstein_distance(g["log_daily_proxy"], g["sim_daily_mean"])})
+    return pd.DataFrame(rows)
+
+
+def calibration_first_gates(gates: pd.DataFrame, dist: pd.DataFrame, gate, preprint) -> pd.DataFrame:
+    """``S7`` with the preprint's rows: state rollout, temperature guard, E1 timestep and daily
+    W1, E1 row support, and the gate they make. ``gates`` is
+    :func:`glaudit.calibrate.gates_table` (without its mean row), ``dist`` the per-context
+    W1 rows of :func:`distances`, ``gate`` a :class:`glaudit.gates.GateResult`."""
+    from glaudit.gates import GUARD_C
+
+    n = len(gates)
+    worse = int((gates["candidate_T_rmse"] - gates["default_T_rmse"] > GUARD_C).sum())
+    w1 = dist.groupby("scale")[["w1_default", "w1_candidate"]].mean()
+    informative = ~((dist["w1_default"] == 0) & (dist["w1_candidate"] == 0))
+    imp, n_inf = int(dist.loc[informative, "improved"].sum()), int(informative.sum())
+    pw = preprint.WASSERSTEIN
+    pi, pn = preprint.S7_ROLLOUT_IMPROVED
+    pg, pgn = preprint.S7_GUARD_DEGRADED
+    rows = [
+        ("C4b state rollout", "paired validation objective (J) improves on most contexts",
+         f"{gate.improved}/{n} contexts improve", gate.improved * 2 > n, f"{pi}/{pn} rows improve"),
+        ("C4b temperature guard", f"validation Tair RMSE degrades by > {GUARD_C:g} °C",
+         f"{worse}/{n} contexts degrade", worse == 0, f"{pg}/{pgn} rows degrade"),
+        ("E1 timestep components", "mean real-log-simulator W1, default -> candidate",
+         f"{w1.loc['timestep', 'w1_default']:.5f} -> {w1.loc['timestep', 'w1_candidate']:.5f}",
+         bool(w1.loc["timestep", "w1_candidate"] < w1.loc["timestep", "w1_default"]),
+         f"{pw['timestep'][0]:.5f} -> {pw['timestep'][1]:.5f}"),
+        ("E1 daily components", "mean real-log-simulator W1 of daily sums, default -> candidate",
+         f"{w1.loc['daily_sum', 'w1_default']:.5f} -> {w1.loc['daily_sum', 'w1_candidate']:.5f}",
+         bool(w1.loc["daily_sum", "w1_candidate"] < w1.loc["daily_sum", "w1_default"]),
+         f"{pw['daily_sum'][0]:.5f} -> {pw['daily_sum'][1]:.5f}"),
+        ("E1 row support", "(context, component, scale) rows improved, of rows not zero vs zero",
+         f"{imp}/{n_inf} rows improve", imp * 2 > n_inf,
+         f"{pw['rows_improved'][0]}/{pw['rows_improved'][1]} rows improve (its own rows)"),
+        ("calibration-first gate", "state rollout and temperature guard both pass",
+         gate.reason, gate.passed, "passed"),
+    ]
+    return pd.DataFrame(rows, columns=["gate", "criterion", "ours", "passed", "preprint"])

@@ -35,3 +35,18 @@ def preprint_gate(res: calibrate.SearchResult) -> GateResult:
     guard = bool((g["candidate_T_rmse"] - g["default_T_rmse"] <= GUARD_C).all())
     return GateResult(passed=improved * 2 > len(g) and guard, improved=improved, contexts=len(g),
                       guard_passed=guard, mean_delta_j=float(g["delta_J"].mean()))
+
+
+def search_summary(res: calibrate.SearchResult) -> "pd.DataFrame":
+    """``ext:calibration_search_summary``: :func:`glaudit.calibrate.gate_summary` with its
+    guard-only row named for what it is, and the preprint's gate as its own row."""
+    import pandas as pd
+
+    s = calibrate.gate_summary(res).copy()
+    s["criterion"] = s["criterion"].replace(
+        {"selected candidate passes the gate":
+         "selected candidate passes the 1 °C temperature guard on every context"})
+    g = preprint_gate(res)
+    return pd.concat([s, pd.DataFrame([{"criterion": "selected candidate passes the preprint's "
+                                        "gate (J improves on most contexts and the guard holds)",
+                                        "value": g.passed}])], ignore_index=True)

@@ -87,3 +87,9 @@ S11 = {("component", 2): (3, 0.920, 0.0304), ("component", 3): (3, 0.934, 0.0240
        ("component", 4): (3, 0.942, 0.0213), ("component", 5): (3, 0.949, 0.0191),
        ("scalar", 2): (3, 0.921, 0.0264), ("scalar", 3): (3, 0.933, 0.0200),
        ("scalar", 4): (3, 0.941, 0.0172), ("scalar", 5): (3, 0.946, 0.0151)}
+#: Table S6: original (aggregation-contaminated) W1 per component.
+S6_ORIGINAL_W1 = {"Temperature comfort": 5.043, "Temperature direction": 0.900,
+                  "CO2 direction": 0.694, "Actuation proxy": 0.532, "Humidity/VPD": 0.466}
+#: Table S7 counts: validation rows improved by the candidate and rows degrading > 1 °C.
+S7_ROLLOUT_IMPROVED = (7, 7)
+S7_GUARD_DEGRADED = (0, 7)
