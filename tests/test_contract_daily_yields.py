@@ -5,6 +5,7 @@ import pandas as pd
 import pytest
 
 from conftest import link_mirror
+from glaudit import preprint
 from glaudit.data import contract, daily, registry, teams, yields
 from glaudit.data.store import DataStore
 from glaudit.errors import ConfigError
@@ -17,8 +18,8 @@ def ref_tables(store):
 
 def test_agc2_reference_contract_row_counts(ref_tables):
     c = ref_tables.row_counts()
-    assert c["weather_rows"] == contract.PREPRINT_ROWS["weather_rows"] == 47809
-    assert c["hourly_rows"] == contract.PREPRINT_ROWS["hourly_rows_six_teams"] / 6 == 3985
+    assert c["weather_rows"] == preprint.CONTRACT_ROWS["weather_rows"] == 47809
+    assert c["hourly_rows"] == preprint.CONTRACT_ROWS["hourly_rows_six_teams"] / 6 == 3985
     assert set(ref_tables.logged_actions) == set(contract.ACTIONS)
 
 

@@ -132,6 +132,32 @@ def _se_diff(sd_a, sd_b, n_a, n_b) -> float:
     return float(np.sqrt(sd_a ** 2 / n_a + sd_b ** 2 / n_b))
 
 
+# ------------------------------------------------------------------ 00 data
+def _rows(quantity_prefix: str, key: str, divide: int = 1):
+    def judge(T):
+        t = T.get("data_contract_rows_vs_preprint")
+        if t is None:
+            return _missing("data_contract_rows_vs_preprint", "00_data")
+        r = t[t["quantity"].str.startswith(quantity_prefix)].iloc[0]
+        ours, theirs = float(r["here"]), PP.CONTRACT_ROWS[key] / divide
+        ok = round(ours) == round(theirs)
+        return Verdict(f"{ours:.0f}", f"{theirs:.0f}", HOLDS if ok else DIFFERS,
+                       f"{quantity_prefix}: {'equal' if ok else 'not equal'} (exact count)")
+    return judge
+
+
+register(Claim("data.weather_rows", "data:contract_rows_vs_preprint", "00_data",
+               "The AGC2 weather table has the preprint's number of 5-min rows.",
+               "holds when the counts are equal", ("data_contract_rows_vs_preprint",),
+               _rows("AGC2 5-min weather rows", "weather_rows")))
+register(Claim("data.hourly_rows_per_team", "data:contract_rows_vs_preprint", "00_data",
+               "The replay contract gives one sixth of the preprint's six-team hourly "
+               "action/target rows per AGC2 team (only Reference's climate file is present here).",
+               "holds when the per-team count equals the preprint's total / 6",
+               ("data_contract_rows_vs_preprint",),
+               _rows("AGC2 hourly rows per team", "hourly_rows_six_teams", 6)))
+
+
 # ------------------------------------------------------------------ 02 learnability
 _500K = "tab_500k"
 for _name, _key in (("scalar_tomato", "Scalar-reward tomato baseline"),
@@ -315,6 +341,29 @@ def _gate(T):
                    "context's validation temperature RMSE worsens by more than 1 °C")
 
 
+def _s7_row(gate_row: str, what: str):
+    def judge(T):
+        t = T.get("S7_calibration_first_gates")
+        if t is None:
+            return _missing("S7_calibration_first_gates", "05_comparability")
+        r = t.set_index("gate").loc[gate_row]
+        ok = str(r["passed"]).strip() == "True"
+        return Verdict(str(r["ours"]), str(r["preprint"]), HOLDS if ok else DIFFERS,
+                       f"{what}: {'passes' if ok else 'fails'} ({r['criterion']})")
+    return judge
+
+
+register(Claim("calibration.guard", "S7", "05_comparability",
+               "No context's validation temperature RMSE worsens by more than 1 °C under the "
+               "selected candidate.", "holds when no context degrades by more than 1 °C",
+               ("S7_calibration_first_gates",), _s7_row("C4b temperature guard", "guard")))
+register(Claim("comparability.row_support", "S7", "05_comparability",
+               "Most component rows move closer to the logs under the candidate (E1 row support).",
+               "holds when more than half of the rows that are not zero-vs-zero improve (the "
+               "preprint's 62/112 counts its own rows: the ratios are not compared)",
+               ("S7_calibration_first_gates",), _s7_row("E1 row support", "row support")))
+
+
 register(Claim("calibration.gate", "S7", "05_comparability",
                "The selected candidate passes the calibration-first gate.",
                "holds when J improves on most contexts and the temperature guard holds",
@@ -362,6 +411,27 @@ for (_ds, _score), _v in PP.BRIDGE.items():
                    "holds when our rho has the preprint's sign and the preprint's rho lies in "
                    "our 95 % bootstrap CI (glaudit.scoring.bridge_verdict)",
                    ("S13_real_log_bridge",), _s13(_label)))
+
+
+def _fdr(T):
+    t = T.get("ext_agc_correlations")
+    if t is None:
+        return _missing("ext_agc_correlations", "08_agc_scoring")
+    tested = t[t["status"] == "tested"]
+    q = float(tested["q_bh"].min()) if len(tested) else float("nan")
+    pre = PP.BRIDGE_Q_STRONGEST
+    ok = np.isfinite(q) and q > 0.05
+    return Verdict(f"min q {q:.3f} over {len(tested)} tests", f"q {pre:.3f}",
+                   HOLDS if ok else DIFFERS,
+                   "no correlation survives BH-FDR at 0.05, as in the preprint" if ok else
+                   "a correlation survives BH-FDR at 0.05, unlike the preprint")
+
+
+register(Claim("bridge.fdr", "S13", "08_agc_scoring",
+               "After BH-FDR control over the family of team-level tests, even the strongest "
+               "log-scoring signals stay above q = 0.05 (directional calibration signals only).",
+               "holds when the smallest BH-FDR q over every tested row exceeds 0.05",
+               ("ext_agc_correlations",), _fdr))
 
 
 # ------------------------------------------------------------------ 09 rule fidelity

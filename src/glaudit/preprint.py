@@ -93,3 +93,6 @@ S6_ORIGINAL_W1 = {"Temperature comfort": 5.043, "Temperature direction": 0.900,
 #: Table S7 counts: validation rows improved by the candidate and rows degrading > 1 °C.
 S7_ROLLOUT_IMPROVED = (7, 7)
 S7_GUARD_DEGRADED = (0, 7)
+#: Replay-contract row counts (Methods): AGC2 5-min weather rows, hourly action/target rows of
+#: the six AGC2 teams.
+CONTRACT_ROWS = {"weather_rows": 47809, "hourly_rows_six_teams": 23910}

@@ -46,7 +46,6 @@ ACTIONS = {"vent_lee": "% open", "vent_wind": "% open", "scr_energy": "% (closed
 TARGETS = {"t_air": "°C", "rh_air": "%", "co2_air": "ppm"}
 REQUIRED_WEATHER = ("radiation", "t_out", "rh_out")
 POLICIES = ("impute", "exclude")
-PREPRINT_ROWS = {"weather_rows": 47809, "hourly_rows_six_teams": 23910}
 
 
 @dataclass(frozen=True)
