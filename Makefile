@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.glaudit-installed
 PYTEST_ARGS ?=
 
-.PHONY: venv reproduce smoke test check check-reproduce clean-build
+.PHONY: venv reproduce smoke test check check-reproduce report clean-build
 venv: $(STAMP)
 
 $(STAMP): requirements.lock pyproject.toml
@@ -39,6 +39,10 @@ check-reproduce: venv
 test: venv
 	@$(BIN)/python -m pytest $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
+
+# the static site of the paper profile's executed notebooks (docs/; after make reproduce)
+report: venv
+	$(BIN)/glaudit report --profile paper
 
 clean-build:
 	rm -rf build

@@ -57,3 +57,17 @@ def link_mirror(mirror: Path, dst: Path, skip: tuple[str, ...] = ()) -> Path:
             (dst / rel).parent.mkdir(parents=True, exist_ok=True)
             (dst / rel).symlink_to(p)
     return dst
+
+
+@pytest.fixture(scope="session")
+def smoke_build(mirror, tmp_path_factory):
+    """Every notebook executed once under the smoke profile (runs in a private cache); the
+    build root, holding ``smoke/notebooks``, ``smoke/figures`` and ``smoke/tables``."""
+    from glaudit import reproduce
+
+    root = tmp_path_factory.mktemp("smoke")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("GLAUDIT_AGC_MIRROR", str(mirror))
+        mp.setenv("GLAUDIT_RUNS", str(root / "runs"))
+        done = reproduce.run("smoke", build_root=root, log=lambda *_: None)
+    return root, done

@@ -13,10 +13,8 @@ ID = re.compile(r"^(tab:|fig:|S\d+a?$|figS\d+$|gap:|data:|ext:)")
 
 
 @pytest.mark.slow
-def test_smoke_profile_runs_every_notebook_and_writes_manifests(mirror, tmp_path, monkeypatch):
-    monkeypatch.setenv("GLAUDIT_AGC_MIRROR", str(mirror))
-    monkeypatch.setenv("GLAUDIT_RUNS", str(tmp_path / "runs"))
-    done = reproduce.run("smoke", build_root=tmp_path, log=lambda *_: None)
+def test_smoke_profile_runs_every_notebook_and_writes_manifests(smoke_build):
+    tmp_path, done = smoke_build
     assert [p.name for p in done] == [p.name for p in reproduce.notebooks()]
     for nb in done:
         assert nb.parent == tmp_path / "smoke" / "notebooks"

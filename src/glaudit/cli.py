@@ -177,6 +177,14 @@ def cmd_claims(a) -> int:
     return 0
 
 
+def cmd_report(a) -> int:
+    from glaudit import report
+
+    out = report.site_for(a.profile, a.out, force=a.force)
+    print(f"report: {out / 'index.html'}")
+    return 0
+
+
 def cmd_twin(a) -> int:
     from glaudit.gap.effects import parse_assignment
     from glaudit.gap.twin import make_twin, write_twin
@@ -286,6 +294,14 @@ def build_parser() -> argparse.ArgumentParser:
     cl.add_argument("--tables", help="folder of the tables to judge (default: tables/)")
     cl.add_argument("--notebook", help="only the claims of one notebook, e.g. 08_agc_scoring")
     cl.set_defaults(func=cmd_claims)
+
+    rp = sub.add_parser("report", help="a static HTML site of a profile's executed notebooks, "
+                        "artifacts and claims")
+    rp.add_argument("--profile", default="paper", choices=["paper", "smoke"])
+    rp.add_argument("--out", help="target folder (default: docs/ for paper, "
+                    "build/<profile>/report otherwise)")
+    rp.add_argument("--force", action="store_true", help="replace a non-empty --out")
+    rp.set_defaults(func=cmd_report)
 
     tw = sub.add_parser("twin", help="a synthetic log of a real context with known effects, "
                         "as a contract directory")

@@ -62,6 +62,7 @@ PROFILES: dict[str, Profile] = {
             "10_calibrated_ppo": {**_SMOKE_PPO, **_SMOKE_CAL, "total_steps": 192,
                                   "total_steps_long": 384},
             "12_claims": {"update_readme": False},
+            "tutorial_reward_audit": {"solutions": True},
         },
     ),
     "paper": Profile(
@@ -87,6 +88,7 @@ PROFILES: dict[str, Profile] = {
             "10_calibrated_ppo": {**_PAPER_PPO, **_PAPER_CAL, "total_steps": 500_000,
                                   "total_steps_long": 1_000_000},
             "12_claims": {"update_readme": True},
+            "tutorial_reward_audit": {"solutions": True},
         },
     ),
 }

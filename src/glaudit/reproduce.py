@@ -142,8 +142,10 @@ class Artifacts:
 
 
 def notebooks(only: list[str] | None = None, notebook_dir: Path | None = None) -> list[Path]:
-    """Notebooks in ``notebooks/`` in order; ``only`` selects by stem or file name."""
-    found = sorted(Path(notebook_dir or paths.NOTEBOOKS).glob("[0-9][0-9]_*.ipynb"))
+    """Notebooks in ``notebooks/`` in order (the numbered paper sections, then the tutorials);
+    ``only`` selects by stem or file name."""
+    folder = Path(notebook_dir or paths.NOTEBOOKS)
+    found = sorted(folder.glob("[0-9][0-9]_*.ipynb")) + sorted(folder.glob("tutorial_*.ipynb"))
     if not only:
         return found
     by = {p.stem: p for p in found} | {p.name: p for p in found}

@@ -19,9 +19,12 @@ from glaudit.data.store import DataStore
 
 AGC2_TRIAL_START = pd.Timestamp("2019-12-16")
 DEFINITIONS = {
-    "agc1": "last cumulative ProdA_cum (A+B: + ProdB_cum), kg m-2",
-    "agc2": "sum of per-harvest ProdA from 2019-12-16 (A+B: + ProdB), kg m-2",
-    "agc3": "final-harvest class-A fresh weight x plant density, kg m-2 (A+B: classes A or B)",
+    "agc1": "<team>/Production.csv: last cumulative ProdA_cum (A+B: + ProdB_cum), kg m-2",
+    "agc2": "<team>/Production.csv: sum of per-harvest ProdA from 2019-12-16 (A+B: + ProdB), "
+            "kg m-2",
+    "agc3": "exp. 1 <team>/GreenhouseCrop_<date>.csv and PlantDensity.csv: final-harvest class-A "
+            "fresh weight (g) / sampled plants x plant density (plants m-2) / 1000, kg m-2 "
+            "(A+B: classes A or B)",
 }
 
 

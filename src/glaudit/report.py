@@ -1,0 +1,256 @@
+"""A static HTML report of the executed notebooks of one profile, readable without running
+anything (``glaudit report``; the paper profile's site is committed under ``docs/``).
+
+Pages:
+
+* ``index.html`` — every notebook with the question it answers (its title and first
+  paragraph), its artifacts and its claims with their verdicts (:mod:`glaudit.claims`);
+* ``notebooks/<stem>.html`` — the executed notebook (nbconvert's ``lab`` template, no external
+  scripts: the page loads offline), with its figures embedded;
+* ``artifacts/<id>.html`` — one page per artifact id: the figure (PNG) or the table, and a link
+  back to the notebook that made it.
+
+Machine paths (the checkout, the build folder) are replaced by relative ones, scripts that
+would load from the network are dropped, and tables above :data:`MAX_TABLE_BYTES` are linked
+rather than embedded. The site is written to a folder beside the target and renamed into
+place when complete.
+"""
+from __future__ import annotations
+
+import html
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pandas as pd
+
+from glaudit import paths
+
+MAX_TABLE_BYTES = 1_000_000
+MAX_TABLE_ROWS = 200
+_EMPTY_SCRIPT = re.compile(r'<script src=""\s*>\s*</script>')
+_BODY = re.compile(r"<body[^>]*>")
+_NO_ICON = "<link rel='icon' href='data:,'>"  # no favicon request (a 404 in the console)
+_STYLE = """
+body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1100px;margin:2em auto;
+padding:0 1em;color:#222;line-height:1.45}
+table{border-collapse:collapse;font-size:0.85em}td,th{border:1px solid #ccc;padding:2px 6px}
+th{background:#f3f3f3}.holds{color:#1b7837;font-weight:600}.differs{color:#b2182b;font-weight:600}
+.untestable{color:#666;font-weight:600}nav{margin-bottom:1em}img{max-width:100%}
+"""
+
+
+def _slug(aid: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", aid)
+
+
+def _page(title: str, body: str, depth: int = 0) -> str:
+    up = "../" * depth
+    return (f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>{_NO_ICON}<title>"
+            f"{html.escape(title)}</title><link rel='stylesheet' href='{up}style.css'></head>"
+            f"<body><nav><a href='{up}index.html'>glaudit report</a></nav>{body}</body></html>\n")
+
+
+def _stylesheet() -> str:
+    """The site's one stylesheet: page layout, verdict colours, notebook cells, and pygments'
+    syntax colours for the code cells."""
+    from pygments.formatters import HtmlFormatter
+
+    cells = (".jp-Cell{margin:0.6em 0}.jp-InputArea pre,.highlight pre{background:#f7f7f7;"
+             "padding:0.5em;overflow-x:auto;font-size:0.85em}.jp-OutputArea pre{font-size:0.8em;"
+             "overflow-x:auto;white-space:pre-wrap}.jp-RenderedHTMLCommon table{margin:0.5em 0}"
+             ".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']{display:none}")
+    return _STYLE + cells + HtmlFormatter().get_style_defs(".highlight")
+
+
+def _question(nb) -> tuple[str, str]:
+    """The notebook's title (its first heading) and first paragraph."""
+    for c in nb.cells:
+        if c.cell_type == "markdown" and c.source.strip():
+            lines = c.source.strip().splitlines()
+            title = lines[0].lstrip("# ").strip()
+            para = []
+            for line in lines[1:]:
+                if not line.strip():
+                    if para:
+                        break
+                    continue
+                para.append(line.strip())
+            return title, " ".join(para)
+    return "", ""
+
+
+def _scrub(text: str, prefixes: list[tuple[str, str]]) -> str:
+    for p, by in prefixes:
+        text = text.replace(p + "/", by + "/" if by != "." else "").replace(p, by)
+    return text
+
+
+def _scrub_notebook(nb, prefixes: list[tuple[str, str]]):
+    """Machine paths out of sources and text outputs (images are left alone)."""
+    for c in nb.cells:
+        c.source = _scrub(c.source, prefixes)
+        for o in c.get("outputs", []):
+            if "text" in o:
+                o["text"] = _scrub(o["text"], prefixes)
+            data = o.get("data", {})
+            for k in ("text/plain", "text/html", "text/markdown"):
+                if k in data:
+                    v = data[k]
+                    data[k] = _scrub("".join(v) if isinstance(v, list) else v, prefixes)
+    nb.metadata.pop("papermill", None)
+    for c in nb.cells:
+        c.metadata.pop("papermill", None)
+        c.metadata.pop("execution", None)
+    return nb
+
+
+def _manifest(folder: Path) -> list[dict]:
+    mf = Path(folder) / "manifest.json"
+    return json.loads(mf.read_text()) if mf.is_file() else []
+
+
+def _verdict_class(v: str) -> str:
+    return {"holds": "holds", "differs": "differs"}.get(v, "untestable")
+
+
+def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *,
+          force: bool = False, scrub: list[str] | None = None, log=print) -> Path:
+    """Build the site from executed notebooks (``*.ipynb`` in ``notebooks_dir``) and the
+    figures and tables they registered; returns ``out``."""
+    import nbformat
+    from nbconvert import HTMLExporter
+
+    from glaudit import claims as CL
+    from glaudit.safeio import output_directory
+
+    notebooks_dir, figures_dir, tables_dir = map(Path, (notebooks_dir, figures_dir, tables_dir))
+    executed = sorted(notebooks_dir.glob("*.ipynb"))
+    if not executed:
+        from glaudit.errors import DataError
+
+        raise DataError(notebooks_dir, "no executed notebooks (run `glaudit reproduce` first)")
+    import os
+
+    named = {str(p): "." for p in [*(scrub or []), notebooks_dir.parent, paths.ROOT] if p}
+    mirror = os.environ.get("GLAUDIT_AGC_MIRROR")
+    if mirror:
+        named[str(Path(mirror).resolve())] = "<AGC mirror>"
+        named[mirror.rstrip("/")] = "<AGC mirror>"
+    named[str(Path.home())] = "~"
+    prefixes = sorted(named.items(), key=lambda kv: len(kv[0]), reverse=True)
+    entries = _manifest(figures_dir) + _manifest(tables_dir)
+    claims = CL.evaluate(tables_dir)
+    exporter = HTMLExporter(template_name="basic", exclude_input_prompt=True,
+                            exclude_output_prompt=True)
+    with output_directory(Path(out), force=force) as site:
+        (site / "style.css").write_text(_stylesheet())
+        (site / "notebooks").mkdir()
+        (site / "artifacts").mkdir()
+        (site / "figures").mkdir()
+        rows = []
+        for nb_path in executed:
+            nb = nbformat.read(nb_path, as_version=4)
+            stem = nb_path.stem
+            title, question = _question(nb)
+            body, _ = exporter.from_notebook_node(_scrub_notebook(nb, prefixes))
+            body = _EMPTY_SCRIPT.sub("", body)
+            body = _page(f"{stem} — {title}", f"<div class='notebook'>{body}</div>", depth=1)
+            (site / "notebooks" / f"{stem}.html").write_text(body)
+            mine = sorted({e["id"] for e in entries if e["notebook"] == stem})
+            rows.append((stem, title, question, mine))
+            log(f"report: {stem}")
+        by_id: dict[str, list[dict]] = {}
+        for e in entries:
+            by_id.setdefault(e["id"], []).append(e)
+        for aid, es in sorted(by_id.items()):
+            _artifact_page(site, aid, es, figures_dir, tables_dir, claims)
+        (site / "index.html").write_text(_index(rows, claims, {r[0] for r in rows}))
+    return Path(out)
+
+
+def _artifact_page(site: Path, aid: str, entries: list[dict], figures_dir: Path,
+                   tables_dir: Path, claims: pd.DataFrame) -> None:
+    nb = entries[0]["notebook"]
+    parts = [f"<h1>{html.escape(aid)}</h1><p>made by <a href='../notebooks/{nb}.html'>{nb}"
+             f"</a> (profile {html.escape(entries[0].get('profile', ''))}, commit "
+             f"<code>{html.escape(str(entries[0].get('commit', ''))[:12])}</code>)</p>"]
+    for e in entries:
+        name = Path(e["path"]).name
+        if name.endswith(".png"):
+            src = figures_dir / name
+            if src.is_file():
+                shutil.copyfile(src, site / "figures" / name)
+                parts.append(f"<img src='../figures/{html.escape(name)}' alt='{html.escape(aid)}'>")
+        elif name.endswith(".csv"):
+            src = tables_dir / name
+            if not src.is_file():
+                continue
+            if src.stat().st_size > MAX_TABLE_BYTES:
+                parts.append(f"<p>table <code>{html.escape(name)}</code> is over 1 MB: see the "
+                             "repository's tables/ folder.</p>")
+                continue
+            df = pd.read_csv(src)
+            note = f" (first {MAX_TABLE_ROWS} of {len(df)} rows)" if len(df) > MAX_TABLE_ROWS else ""
+            parts.append(f"<h2><code>{html.escape(name)}</code>{note}</h2>"
+                         + df.head(MAX_TABLE_ROWS).to_html(index=False, na_rep="", border=0))
+    c = claims[claims["artifact"] == aid]
+    if len(c):
+        parts.append("<h2>Claims</h2>" + _claims_table(c))
+    (site / "artifacts" / f"{_slug(aid)}.html").write_text(_page(aid, "".join(parts), depth=1))
+
+
+def _markdown(text: str) -> str:
+    """A paragraph of notebook markdown as HTML (mistune, nbconvert's own renderer)."""
+    import mistune
+
+    return mistune.html(text)
+
+
+def site_for(profile_name: str, out: Path | None = None, *, force: bool = False, log=print
+             ) -> Path:
+    """Build the site of a profile from its executed notebooks (``build/<profile>/notebooks``)
+    and outputs; the default target is ``docs/`` for ``paper`` and ``build/<profile>/report``
+    otherwise (a default target is replaced without ``force``: it only ever holds a site)."""
+    from glaudit.profiles import get_profile
+    from glaudit.reproduce import output_dirs
+
+    profile = get_profile(profile_name)
+    figures, tables = output_dirs(profile)
+    default = paths.ROOT / "docs" if profile.writes_repo_outputs else \
+        paths.BUILD / profile.name / "report"
+    target = Path(out) if out else default
+    return build(paths.BUILD / profile.name / "notebooks", figures, tables, target,
+                 force=force or out is None, log=log)
+
+
+def _claims_table(c: pd.DataFrame) -> str:
+    rows = "".join(
+        f"<tr><td>{html.escape(r.claim)}</td><td>{html.escape(str(r.preprint))}</td><td>"
+        f"{html.escape(str(r.ours))}</td><td class='{_verdict_class(r.verdict)}'>"
+        f"{html.escape(r.verdict)}</td><td>{html.escape(r.reason)}</td></tr>"
+        for r in c.itertuples())
+    return ("<table><tr><th>claim</th><th>preprint</th><th>ours</th><th>verdict</th>"
+            f"<th>reason</th></tr>{rows}</table>")
+
+
+def _index(rows, claims: pd.DataFrame, stems: set[str]) -> str:
+    counts = claims["verdict"].value_counts()
+    parts = ["<h1>glaudit — calibration-first reward-component auditing, reproduced</h1>",
+             "<p>The executed notebooks of one profile, their artifacts, and every claim of the "
+             "preprint with our value and its verdict. "
+             + html.escape(", ".join(f"{n} {v}" for v, n in counts.items()))
+             + f" of {len(claims)} claims.</p>"]
+    for stem, title, question, arts in rows:
+        links = ", ".join(f"<a href='artifacts/{_slug(a)}.html'>{html.escape(a)}</a>"
+                          for a in arts) or "none"
+        parts.append(f"<h2><a href='notebooks/{stem}.html'>{html.escape(title or stem)}</a>"
+                     f"</h2>{_markdown(question)}<p>artifacts: {links}</p>")
+        c = claims[claims["notebook"] == stem]
+        if len(c):
+            parts.append(_claims_table(c))
+    orphan = claims[~claims["notebook"].isin(stems)]
+    if len(orphan):
+        parts.append("<h2>Claims of notebooks not in this report</h2>" + _claims_table(orphan))
+    return _page("glaudit report", "".join(parts))

@@ -1,0 +1,94 @@
+"""The static report: built from the smoke profile's executed notebooks and checked in a real
+headless browser (Chromium from the distribution, started by the test). Without Chromium the
+browser test is skipped, unless ``GLAUDIT_REQUIRE_BROWSER=1`` (set by ``.ci/run``) makes the
+absence a failure."""
+import functools
+import http.server
+import os
+import re
+import shutil
+import threading
+
+import pytest
+
+from glaudit import report
+
+
+def _browser_paths():
+    chrome = shutil.which("chromium") or shutil.which("chromium-browser") or \
+        shutil.which("google-chrome")
+    driver = shutil.which("chromedriver")
+    if not (chrome and driver):
+        if os.environ.get("GLAUDIT_REQUIRE_BROWSER") == "1":
+            pytest.fail("GLAUDIT_REQUIRE_BROWSER=1 but chromium and chromedriver are not both "
+                        "installed (Debian: apt-get install chromium chromium-driver)")
+        pytest.skip("no chromium/chromedriver on this machine")
+    return chrome, driver
+
+
+@pytest.fixture(scope="module")
+def site(smoke_build, tmp_path_factory):
+    root, _ = smoke_build
+    out = tmp_path_factory.mktemp("site") / "report"
+    report.build(root / "smoke" / "notebooks", root / "smoke" / "figures",
+                 root / "smoke" / "tables", out, scrub=[str(root)], log=lambda *_: None)
+    return out, root
+
+
+def test_site_has_an_index_a_page_per_notebook_and_per_artifact(site):
+    out, root = site
+    pages = {p.stem for p in (out / "notebooks").glob("*.html")}
+    assert pages == {p.stem for p in (root / "smoke" / "notebooks").glob("*.ipynb")}
+    index = (out / "index.html").read_text()
+    for stem in pages:
+        assert f"notebooks/{stem}.html" in index
+    assert (out / "artifacts" / "S13.html").is_file() and "holds" in index or "differs" in index
+    for p in out.rglob("*.html"):
+        text = p.read_text()
+        assert str(root) not in text and "/work/" not in text, f"machine path in {p}"
+        assert not re.search(r"<script[^>]+src=\"https?://", text), f"network script in {p}"
+
+
+def test_report_refuses_to_overwrite_without_force(site, tmp_path):
+    from glaudit.errors import ConfigError
+
+    out, root = site
+    with pytest.raises(ConfigError, match="not empty"):
+        report.build(root / "smoke" / "notebooks", root / "smoke" / "figures",
+                     root / "smoke" / "tables", out, log=lambda *_: None)
+
+
+def test_every_page_loads_without_console_errors_and_every_image_shows(site):
+    chrome, driver_path = _browser_paths()
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    out, _ = site
+    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(out))
+    handler.log_message = lambda *a, **k: None
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = chrome
+    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
+        opts.add_argument(a)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    browser = webdriver.Chrome(service=Service(driver_path), options=opts)
+    try:
+        pages = sorted(p.relative_to(out).as_posix() for p in out.rglob("*.html"))
+        assert len(pages) > 10
+        images = 0
+        for rel in pages:
+            browser.get(f"http://127.0.0.1:{server.server_port}/{rel}")
+            errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+            assert not errors, f"{rel}: console errors {errors}"
+            sizes = browser.execute_script(
+                "return Array.from(document.images).map(i => [i.complete, i.naturalWidth, "
+                "i.getBoundingClientRect().width, i.src.slice(0, 60)])")
+            for complete, natural, shown, src in sizes:
+                assert complete and natural > 0 and shown > 0, f"{rel}: image {src} not shown"
+            images += len(sizes)
+        assert images > 10
+    finally:
+        browser.quit()
+        server.shutdown()
