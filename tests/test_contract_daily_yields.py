@@ -8,7 +8,7 @@ from conftest import link_mirror
 from glaudit import preprint
 from glaudit.data import contract, daily, registry, teams, yields
 from glaudit.data.store import DataStore
-from glaudit.errors import ConfigError
+from glaudit.errors import ChecksumError, ConfigError, DataError
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +96,7 @@ def test_other_agc2_teams_are_picked_up_when_present(mirror, tmp_path, monkeypat
     assert any(i.startswith("agc2/Digilog/") for i in ids)
     # a copy that is not the official file is refused
     dst.write_bytes(src.read_bytes()[:-3])
-    with pytest.raises(Exception, match="Digilog"):
+    with pytest.raises(ChecksumError, match="Digilog"):
         DataStore(root).path("agc2/Digilog/GreenhouseClimate.csv")
 
 
@@ -136,7 +136,25 @@ def test_yields_match_sources_md(store):
 
 
 def test_tables_are_deterministic(store):
+    from glaudit.data import readers
+
     a = contract.list_contexts(store, ["agc2", "agc4"])
+    contract._replay_tables.cache_clear()  # the second reading really re-reads the files
+    readers._agc1_climate.cache_clear()
     b = contract.list_contexts(store, ["agc2", "agc4"])
     pd.testing.assert_frame_equal(a, b)
     pd.testing.assert_frame_equal(yields.team_yields(store), yields.team_yields(store))
+
+
+def test_a_corrupt_agc3_harvest_file_is_refused_not_dropped(mirror, tmp_path):
+    from glaudit.data import readers
+
+    crop = next(f.path for f in registry.files_of("agc3")
+                if f.path.startswith(f"{readers.AGC3_EXP[1]}/CVA/GreenhouseCrop_"))
+    root = link_mirror(mirror, tmp_path / "m", skip=(crop,))
+    absent = yields.team_yields(DataStore(root))
+    assert "CVA" not in set(absent.loc[absent.dataset == "agc3", "team"])  # absent: no row
+    (root / crop).parent.mkdir(parents=True, exist_ok=True)
+    (root / crop).write_text("Plant Number,Fresh Weight\n1,2\n")  # not the official bytes
+    with pytest.raises(DataError, match="CVA"):
+        yields.team_yields(DataStore(root))

@@ -4,7 +4,7 @@ import pytest
 
 from glaudit.data import readers as R
 from glaudit.data.csvio import AGC_FIXED_CLOCK
-from glaudit.errors import ConfigError
+from glaudit.errors import ConfigError, MissingFileError
 
 
 def test_agc1_climate_drops_the_141_shared_nan_rows(store):
@@ -69,7 +69,7 @@ def test_agc2_small_tables_quirks(store):
 
 def test_agc2_other_teams_are_reported_absent_not_broken(store):
     assert R.teams(store, "agc2") == ["Reference"]
-    with pytest.raises(Exception, match="missing from the mirror"):
+    with pytest.raises(MissingFileError, match="missing from the mirror"):
         R.agc2_climate(store, "AICU")
     with pytest.raises(ConfigError, match="unknown agc2 team"):
         R.agc2_climate(store, "Nobody")

@@ -100,8 +100,8 @@ def test_sweep_on_a_local_two_worker_dask_cluster(tmp_path):
 
 
 def test_default_simulator_keys_unchanged_by_the_params_field():
-    """Adding the calibrated-simulator field must not orphan existing default-simulator runs."""
-    assert "params" not in json.dumps(TINY.key())
+    """Adding the calibrated-simulator field must not orphan existing default-simulator runs:
+    a spec without overrides hashes as it did before the field existed (the pinned key)."""
     calibrated = replace(TINY, params=((46, 15.0),))
     assert calibrated.key() != TINY.key()
     assert T.RunSpec("scalar_tomato", 42, 500_000, start_days=(120, 180, 240), season_days=60,

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from glaudit import physics
 from glaudit.errors import ConfigError
 
 #: Day/night temperature setpoints (°C) per crop (Table S1a, Methods).
@@ -39,7 +40,7 @@ CROP_FOR_SCORING = {"lettuce": "tomato"}
 def scoring_crop(crop: str) -> str:
     """The crop whose setpoints and thresholds score logs of ``crop``."""
     return _crop(CROP_FOR_SCORING.get(crop, crop))
-DAY_RADIATION = 50.0  # W m-2
+DAY_RADIATION = physics.DAY_RADIATION  # W m-2 (one definition: glaudit.physics)
 
 #: Coefficients Table S1a leaves open, chosen once and kept fixed (documented in S1a).
 CHOSEN = {
@@ -63,10 +64,7 @@ def _crop(crop: str) -> str:
     return crop
 
 
-def vpd_kpa(t_c, rh_pct):
-    """VPD(T, RH) = 0.6108 exp(17.27 T / (T + 237.3)) (1 − RH/100) in kPa (preprint eq. 3)."""
-    t_c = np.asarray(t_c, dtype=float)
-    return 0.6108 * np.exp(17.27 * t_c / (t_c + 237.3)) * (1.0 - np.asarray(rh_pct, float) / 100.0)
+vpd_kpa = physics.vpd_kpa  # preprint eq. 3, defined once in glaudit.physics
 
 
 def setpoint(radiation, crop: str):
@@ -347,7 +345,7 @@ def _scalar_scores(x: Mapping, crop: str) -> dict[str, float]:
     day_sp, night_sp = SETPOINTS[crop]
     day = rad > DAY_RADIATION
     sp = day_sp if day else night_sp
-    v = 0.6108 * math.exp(17.27 * t / (t + 237.3)) * (1.0 - rh / 100.0)
+    v = physics.VPD_A_KPA * math.exp(physics.VPD_B * t / (t + physics.VPD_C)) * (1.0 - rh / 100.0)
     f = CHOSEN["weather_floor"]
     if t > sp + 1.5:
         direction = 0.05 * vent - 0.03 * boil

@@ -1,4 +1,5 @@
-"""Physical formulas and thresholds shared by the replay and the gap diagnosis, with units.
+"""Physical formulas and thresholds shared by the replay, the gap diagnosis, the components and
+the daily summaries, with units.
 
 Everything here is plain arithmetic, so it works on floats, NumPy arrays and CasADi symbols.
 """
@@ -32,3 +33,15 @@ def ppm_to_mg(t_c, ppm):
 def mg_to_ppm(t_c, mg):
     """CO2 density (mg m-3) to mole fraction (ppm) at air temperature ``t_c`` (°C)."""
     return mg * R_GAS * (t_c + 273.15) / (P_ATM * M_CO2)
+
+
+#: Coefficients of the preprint's eq. 3 (VPD): 0.6108 kPa, 17.27, 237.3 °C. They differ from
+#: GreenLight's saturation curve above (610.78 Pa, 17.2694, 238.3 °C); each side keeps its own.
+VPD_A_KPA, VPD_B, VPD_C = 0.6108, 17.27, 237.3
+
+
+def vpd_kpa(t_c, rh_pct):
+    """Vapour-pressure deficit (kPa) of the preprint's eq. 3:
+    0.6108 exp(17.27 T / (T + 237.3)) (1 − RH/100), T in °C, RH in %."""
+    t_c = np.asarray(t_c, dtype=float)
+    return VPD_A_KPA * np.exp(VPD_B * t_c / (t_c + VPD_C)) * (1.0 - np.asarray(rh_pct, float) / 100.0)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from glaudit import paths
+from glaudit import paths, safeio
 from glaudit.errors import ConfigError, GlauditError
 from glaudit.profiles import Profile, get_profile
 
@@ -60,20 +60,7 @@ def output_dirs(profile: Profile, build_root: Path | None = None) -> tuple[Path,
     return base / "figures", base / "tables"
 
 
-def atomic_write(path: Path, write) -> None:
-    """Call ``write(tmp_path)`` and move the result onto ``path`` only when it succeeded."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=path.suffix)
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; outputs are ordinary readable files
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+atomic_write = safeio.atomic_write  # one definition (glaudit.safeio), kept here for callers
 
 
 def _rel(path: Path) -> str:

@@ -1,5 +1,10 @@
-"""Writes that never destroy: an output directory is built beside its target and renamed into
-place only when complete; an existing non-empty target is refused unless ``force``."""
+"""Writes that never destroy, defined once for the whole package.
+
+* :func:`atomic_write` / :func:`atomic_write_text` — a file is written to a temporary file in
+  its folder and moved onto the target only when complete;
+* :func:`output_directory` — a directory is built beside its target and renamed into place only
+  when complete; an existing non-empty target is refused unless ``force``.
+"""
 from __future__ import annotations
 
 import os
@@ -9,6 +14,34 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from glaudit.errors import ConfigError
+
+
+def atomic_write(path: Path, write) -> None:
+    """Call ``write(tmp_path)`` and move the result onto ``path`` only when it succeeded (the
+    file gets the usual permissions, not mkstemp's 0600)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=path.suffix)
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_write`)."""
+    atomic_write(path, lambda p: p.write_text(text))
+
+
+def atomic_copy(src: Path, dst: Path) -> None:
+    """Copy ``src`` to ``dst`` atomically (see :func:`atomic_write`)."""
+    atomic_write(dst, lambda p: shutil.copyfile(src, p))
 
 
 def _same(a: Path, b: Path) -> bool:

@@ -77,9 +77,9 @@ class RunSpec:
 
 
 def _write_json(path: Path, obj) -> None:
-    tmp = path.with_name(f".{path.name}.part")
-    tmp.write_text(json.dumps(obj, indent=1, default=str) + "\n")
-    tmp.replace(path)
+    from glaudit.safeio import atomic_write_text
+
+    atomic_write_text(path, json.dumps(obj, indent=1, default=str) + "\n")
 
 
 def rollout(env, policy=None, *, seed: int = 0, label: str = "") -> pd.DataFrame:

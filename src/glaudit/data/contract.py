@@ -334,9 +334,9 @@ CONTEXT_FILES = ("weather.csv", "actions.csv", "indoor.csv", "context.json")
 
 
 def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.part")
-    tmp.write_text(text)
-    tmp.replace(path)
+    from glaudit.safeio import atomic_write_text
+
+    atomic_write_text(path, text)
 
 
 def write_context_dir(ctx: Context, directory: str | Path) -> Path:

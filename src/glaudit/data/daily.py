@@ -8,12 +8,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from glaudit.components import vpd_kpa  # preprint eq. 3, one definition for both sides
+from glaudit.physics import DAY_RADIATION, vpd_kpa  # one definition for both sides
 from glaudit.data.store import DataStore
 from glaudit.data.teams import (TeamData, lamp_percent, on_weather_clock, pipe_temperature,
                                 team_data, vent_percent)
 
-DAY_RADIATION = 50.0  # W m-2, outside global radiation above which a timestep is "day"
 
 UNITS = {
     "date": "calendar day", "coverage": "fraction of timesteps with t_air",

@@ -351,6 +351,14 @@ def _agc3_file(store: DataStore, team: str, stem: str) -> str:
     return hits[0]
 
 
+def agc3_harvest_present(store: DataStore, team: str) -> bool:
+    """Both experiment-1 harvest files of ``team`` (crop table and plant density) are present."""
+    prefix = f"{AGC3_EXP[1]}/{_team(team, AGC3_TEAMS, 'agc3')}/"
+    present = [f.path for f in files_of("agc3") if f.path.startswith(prefix) and store.has(f.path)]
+    return (any(p.startswith(prefix + "GreenhouseCrop_") for p in present)
+            and any(p.startswith(prefix + "PlantDensity") for p in present))
+
+
 def agc3_crop(store: DataStore, team: str) -> pd.DataFrame:
     """AGC3 experiment 1 final-harvest plants (72 per compartment); harvest date from the name.
 

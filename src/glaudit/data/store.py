@@ -129,15 +129,9 @@ def open_store(source: str | Path | None = None, *, cache: str | Path | None = N
 
 def atomic_copy(src: Path, dst: Path) -> None:
     """Copy ``src`` to ``dst`` through a temporary file in the destination folder."""
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=dst.parent, prefix=".part-")
-    os.close(fd)
-    try:
-        shutil.copyfile(src, tmp)
-        os.replace(tmp, dst)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    from glaudit.safeio import atomic_copy as copy
+
+    copy(src, dst)
 
 
 __all__ = ["DataStore", "FileStatus", "open_store", "summarize", "MIRROR_ENV", "DataError"]

@@ -46,11 +46,10 @@ def team_yields(store: DataStore) -> pd.DataFrame:
             rows.append(("agc2", "cherry_tomato", team, q.prod_a.sum(),
                          q.prod_a.sum() + q.prod_b.sum(), len(q), note))
     for team in R.AGC3_TEAMS:
-        try:
-            crop = R.agc3_crop(store, team)
-            dens = R.agc3_plant_density(store, team)
-        except Exception:  # team files absent: no row
+        if not R.agc3_harvest_present(store, team):  # files absent: no row (a corrupt file raises)
             continue
+        crop = R.agc3_crop(store, team)
+        dens = R.agc3_plant_density(store, team)
         day = crop["harvest_date"].iloc[0]
         d = dens.loc[dens["date"] <= day, "plant_density"]
         density = float(d.iloc[-1]) if len(d) else float("nan")
