@@ -573,7 +573,8 @@ SHOWS = {"fig:real_log_bridge": "S13", "fig:rule_fidelity_delta": "tab:rule_fide
 
 
 # ------------------------------------------------------------------ evaluation
-COLUMNS = ["id", "artifact", "notebook", "claim", "preprint", "ours", "verdict", "reason", "rule"]
+COLUMNS = ["id", "artifact", "notebook", "claim", "preprint", "ours", "verdict", "reason", "rule",
+           "source"]
 
 
 def evaluate(tables_dir: Path, notebook: str | None = None) -> pd.DataFrame:
@@ -591,7 +592,8 @@ def evaluate(tables_dir: Path, notebook: str | None = None) -> pd.DataFrame:
                                                f"({type(exc).__name__}: {exc})")
         rows.append({"id": c.id, "artifact": c.artifact, "notebook": c.notebook,
                      "claim": c.claim, "preprint": v.preprint, "ours": v.ours,
-                     "verdict": v.verdict, "reason": v.reason, "rule": c.rule})
+                     "verdict": v.verdict, "reason": v.reason, "rule": c.rule,
+                     "source": ", ".join(f"tables/{t}.csv" for t in c.tables)})
     out = pd.DataFrame(rows, columns=COLUMNS)
     return out.sort_values("notebook", kind="stable").reset_index(drop=True)
 
