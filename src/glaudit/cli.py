@@ -368,6 +368,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("glaudit: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. `glaudit claims | head`: the reader stopped, not an error
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except GlauditError as exc:
         from glaudit.gap.diagnose import SolverError
         from glaudit.reproduce import ReproduceError
