@@ -315,7 +315,7 @@ def main() -> None:
         art.table(table, aid, name, caption="Withheld-effect validation of the gap diagnosis")
         summary = pd.DataFrame([{"metric": k, "value": v} for k, v in
                                 {**s, "replay_seconds": replay_s}.items()])
-        art.table(summary, aid, f"{name}_summary", float_format="%.4f")
+        art.table(summary, aid, f"{name}_summary")
         cm = confusion(rows)
         fig = confusion_figure(cm, f"gap diagnosis on {a.split} twins: top-1 "
                                    f"{s['top1_accuracy_detectable']:.2f} (observable), "

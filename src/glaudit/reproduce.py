@@ -81,6 +81,25 @@ def update_manifest(folder: Path, entries: list[dict]) -> Path:
     return mf
 
 
+SIGNIFICANT_DIGITS = 4
+
+
+def format_number(v: float) -> str:
+    """The one number format of every table: whole numbers without decimals, everything else
+    with :data:`SIGNIFICANT_DIGITS` significant digits in plain (never scientific) notation,
+    e.g. 3985, 3020, 22.22, 0.5663, 0.007830, 0.00002657."""
+    import math
+
+    if v != v:  # NaN
+        return ""
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    if float(v).is_integer() and abs(v) < 1e15:
+        return str(int(v))
+    decimals = max(0, SIGNIFICANT_DIGITS - 1 - math.floor(math.log10(abs(v))))
+    return f"{v:.{decimals}f}"
+
+
 @dataclass
 class Artifacts:
     """Where a notebook writes its figures and tables, and their manifest entries."""
@@ -112,15 +131,16 @@ class Artifacts:
         update_manifest(self.figures_dir, [self._entry(aid, p) for p in out])
         return out
 
-    def table(self, df, aid: str, name: str, *, caption: str = "", float_format: str = "%.3f",
-              index: bool = False) -> list[Path]:
-        """Save a DataFrame as ``<name>.csv`` and ``<name>.tex`` (booktabs)."""
+    def table(self, df, aid: str, name: str, *, caption: str = "", index: bool = False
+              ) -> list[Path]:
+        """Save a DataFrame as ``<name>.csv`` and ``<name>.tex`` (booktabs), every float in the
+        one number format of :func:`format_number`."""
         csv = self.tables_dir / f"{name}.csv"
         tex = self.tables_dir / f"{name}.tex"
-        atomic_write(csv, lambda p: df.to_csv(p, index=index, float_format=float_format))
+        atomic_write(csv, lambda p: df.to_csv(p, index=index, float_format=format_number))
 
         def _tex(p: Path):
-            body = df.to_latex(index=index, float_format=lambda v: float_format % v,
+            body = df.to_latex(index=index, float_format=format_number,
                                caption=caption or None, label=aid, escape=True)
             p.write_text(body)
         atomic_write(tex, _tex)
