@@ -186,10 +186,12 @@ def test_every_table_uses_the_one_number_format(tmp_path):
 
     from glaudit.reproduce import Artifacts, format_number
 
-    assert [format_number(v) for v in (3985.0, 22.219, 0.5663, 0.00783, 2.657e-05, -1.55)] == \
-        ["3985", "22.22", "0.5663", "0.007830", "0.00002657", "-1.550"]
+    assert [format_number(v) for v in (3985.0, 3020.07, 168.82, 0.72, 22.219, 0.5663, 0.00783,
+                                       2.657e-05, -1.55, 0.0583333, -0.0001)] == \
+        ["3985", "3020.07", "168.82", "0.72", "22.219", "0.5663", "0.00783", "0.00002657",
+         "-1.55", "0.05833", "-0.0001"]
     assert format_number(float("nan")) == ""
     art = Artifacts(tmp_path / "f", tmp_path / "t", notebook="nb", profile="smoke")
     art.table(pd.DataFrame({"a": [0.123456, 1234.5], "n": [3, 4]}), "ext:x", "x")
-    assert (tmp_path / "t" / "x.csv").read_text().splitlines() == ["a,n", "0.1235,3", "1234,4"]
+    assert (tmp_path / "t" / "x.csv").read_text().splitlines() == ["a,n", "0.1235,3", "1234.5,4"]
     assert "0.1235" in (tmp_path / "t" / "x.tex").read_text()

@@ -82,12 +82,14 @@ def update_manifest(folder: Path, entries: list[dict]) -> Path:
 
 
 SIGNIFICANT_DIGITS = 4
+MIN_DECIMALS = 3
 
 
 def format_number(v: float) -> str:
-    """The one number format of every table: whole numbers without decimals, everything else
-    with :data:`SIGNIFICANT_DIGITS` significant digits in plain (never scientific) notation,
-    e.g. 3985, 3020, 22.22, 0.5663, 0.007830, 0.00002657."""
+    """The one number format of every table: whole numbers plain; otherwise at least
+    :data:`MIN_DECIMALS` decimals and at least :data:`SIGNIFICANT_DIGITS` significant digits,
+    trailing zeros dropped, never scientific (3985, 3020.07, 168.82, 0.72, 0.5663, 0.00783,
+    0.00002657). The preprint's values, quoted beside ours, keep every digit it printed."""
     import math
 
     if v != v:  # NaN
@@ -96,8 +98,9 @@ def format_number(v: float) -> str:
         return "inf" if v > 0 else "-inf"
     if float(v).is_integer() and abs(v) < 1e15:
         return str(int(v))
-    decimals = max(0, SIGNIFICANT_DIGITS - 1 - math.floor(math.log10(abs(v))))
-    return f"{v:.{decimals}f}"
+    decimals = max(MIN_DECIMALS, SIGNIFICANT_DIGITS - 1 - math.floor(math.log10(abs(v))))
+    text = f"{v:.{decimals}f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
 
 
 @dataclass
