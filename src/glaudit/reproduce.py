@@ -31,15 +31,16 @@ class ReproduceError(GlauditError):
     """A notebook failed; the message names the notebook and the cell."""
 
 
-DIRTY_EXEMPT = ("figures", "tables", "data/runs")
+DIRTY_EXEMPT = ("figures", "tables", "data/runs", "docs", "README.md")
 
 
 def commit_id(root: Path = paths.ROOT) -> str:
     """``git rev-parse HEAD`` of the checkout, ``+dirty`` when tracked code changed.
 
-    The outputs themselves (``figures/``, ``tables/``, rewritten by every reproduction) and the
-    run cache (``data/runs/``: content-addressed by run spec, with checkpoints that change
-    while runs train) do not count: only changes to what *makes* the outputs do.
+    The outputs themselves (``figures/``, ``tables/``, rewritten by every reproduction; the
+    report in ``docs/``; the README, whose results block ``12_claims`` rewrites) and the run
+    cache (``data/runs/``: content-addressed by run spec, with checkpoints that change while
+    runs train) do not count: only changes to what *makes* the outputs do.
     """
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
