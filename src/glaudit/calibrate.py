@@ -14,20 +14,16 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from glaudit import greenlight as GL
 from glaudit import replay as R
 from glaudit.data.contract import Context
 
-#: Search bounds of ``tab:calibration_params`` (index: (low, high)).
-BOUNDS = {46: (12.5, 30.0), 47: (25.0, 90.0), 48: (3.0, 7.0), 49: (4.0, 9.0), 50: (1.5, 8.0),
-          56: (0.2, 2.5), 59: (0.05, 0.80), 60: (1e-5, 1e-3), 61: (0.005, 0.120),
-          108: (1000.0, 60000.0), 109: (20.0, 3000.0), 172: (50.0, 300.0)}
-LOG_SCALED = {60, 108, 109}  # bounds spanning orders of magnitude: perturbed in log space
-ROLES = {46: "floor area", 47: "cover area", 48: "main compartment height",
-         49: "mean greenhouse height", 50: "cover-air heat exchange", 56: "ventilation opening height",
-         59: "ventilation discharge coefficient", 60: "leakage coefficient", 61: "wind shelter factor",
-         108: "boiler capacity", 109: "external CO2 capacity", 172: "lamp capacity"}
-UNITS = {46: "m2", 47: "m2", 48: "m", 49: "m", 50: "W m-2 K-1", 56: "m", 59: "-",
-         60: "m3 s-1 m-2 Pa-1", 61: "-", 108: "W", 109: "mg s-1", 172: "W m-2"}
+#: Search bounds of ``tab:calibration_params`` (index: (low, high)), roles and units: all from
+#: the one parameter table, ``glaudit.greenlight``.
+BOUNDS = {i: (p.low, p.high) for i, p in GL.SEARCHED.items()}
+LOG_SCALED = {i for i, p in GL.SEARCHED.items() if p.log_scaled}
+ROLES = {i: p.role for i, p in GL.SEARCHED.items()}
+UNITS = {i: p.unit for i, p in GL.SEARCHED.items()}
 GUARD_T = 1.0  # °C
 
 
@@ -202,8 +198,8 @@ def near_bounds(values: dict, tol: float = 0.05) -> pd.DataFrame:
 
 #: The code a search result depends on (package paths): changing any of it re-keys the cache,
 #: so a cached search and a recomputed one cannot differ.
-SEARCH_CODE = ("replay.py", "physics.py", "calibrate.py", "data/contract.py", "data/teams.py",
-               "data/readers.py", "data/csvio.py")
+SEARCH_CODE = ("replay.py", "physics.py", "greenlight.py", "calibrate.py", "data/contract.py",
+               "data/teams.py", "data/readers.py", "data/csvio.py")
 
 
 def search_key(ids: list[str], spec: SearchSpec) -> str:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from glaudit import calibrate
 
-GUARD_C = 1.0  # °C, the largest allowed per-context worsening of validation temperature RMSE
+GUARD_C = calibrate.GUARD_T  # °C, the largest allowed per-context worsening of validation T RMSE
 
 
 @dataclass(frozen=True)

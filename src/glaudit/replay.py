@@ -33,6 +33,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 import pandas as pd
 
+from glaudit import greenlight as GL
 from glaudit import physics
 from glaudit.data.contract import Context
 from glaudit.errors import ConfigError, DataError
@@ -41,12 +42,10 @@ STEP_S = 300.0
 PIPE_GAIN = 0.2      # uBoil per °C of pipe-temperature shortfall
 HEAT_SP_GAIN = 0.5   # uBoil per °C of air below the heating setpoint (no pipe logged)
 CO2_BAND = 100.0     # ppm below the logged CO2 setpoint at which the proxy valve is fully open
-PARAMETERS = {46: "aFlr", 47: "aCov", 48: "hAir", 49: "hGh", 50: "cHecIn", 56: "hVent",
-              59: "cDgh", 60: "cLeakage", 61: "cWgh", 108: "pBoil", 109: "phiExtCo2",
-              172: "thetaLampMax"}
+#: The calibration search's parameters, index -> name (one table: ``glaudit.greenlight``).
+PARAMETERS = {i: p.name for i, p in GL.SEARCHED.items()}
 #: Further GreenLight parameters that named gap effects (``glaudit.gap.effects``) change.
-EFFECT_PARAMETERS = {42: "rSMin", 84: "kThScr", 107: "lPipe", 129: "j25LeafMax",
-                     186: "etaLampCool"}
+EFFECT_PARAMETERS = {i: p.name for i, p in GL.TABLE.items() if not p.searched}
 BY_NAME = {v: k for k, v in {**PARAMETERS, **EFFECT_PARAMETERS}.items()}
 
 
