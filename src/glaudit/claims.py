@@ -608,12 +608,11 @@ def by_artifact(claims: pd.DataFrame) -> pd.DataFrame:
 def preprint_artifacts(manifest_dirs) -> dict[str, dict]:
     """Preprint artifact id -> {notebook, path} from the manifests (``ext:``, ``gap:`` and
     ``data:`` ids are ours, not the preprint's); the CSV of a table, the PNG of a figure."""
-    import json
+    from glaudit.reproduce import read_manifest
 
     out: dict[str, dict] = {}
     for d in manifest_dirs:
-        mf = Path(d) / "manifest.json"
-        for e in json.loads(mf.read_text()) if mf.is_file() else []:
+        for e in read_manifest(d):
             if e["id"].startswith(("ext:", "gap:", "data:")):
                 continue
             if e["path"].endswith((".csv", ".png")):

@@ -5,20 +5,20 @@ Pages:
 
 * ``index.html`` — every notebook with the question it answers (its title and first
   paragraph), its artifacts and its claims with their verdicts (:mod:`glaudit.claims`);
-* ``notebooks/<stem>.html`` — the executed notebook (nbconvert's ``lab`` template, no external
-  scripts: the page loads offline), with its figures embedded;
+* ``notebooks/<stem>.html`` — the executed notebook (nbconvert's ``basic`` template inside the
+  site's one stylesheet, no scripts: the page loads offline), with its figures embedded;
 * ``artifacts/<id>.html`` — one page per artifact id: the figure (PNG) or the table, and a link
   back to the notebook that made it.
 
-Machine paths (the checkout, the build folder) are replaced by relative ones, scripts that
-would load from the network are dropped, and tables above :data:`MAX_TABLE_BYTES` are linked
+Machine paths (the checkout, the build folder, the AGC mirror, the home folder) are replaced,
+and tables above :data:`MAX_TABLE_BYTES` are linked
 rather than embedded. The site is written to a folder beside the target and renamed into
 place when complete.
 """
 from __future__ import annotations
 
 import html
-import json
+import os
 import re
 import shutil
 from pathlib import Path
@@ -29,8 +29,6 @@ from glaudit import paths
 
 MAX_TABLE_BYTES = 1_000_000
 MAX_TABLE_ROWS = 200
-_EMPTY_SCRIPT = re.compile(r'<script src=""\s*>\s*</script>')
-_BODY = re.compile(r"<body[^>]*>")
 _NO_ICON = "<link rel='icon' href='data:,'>"  # no favicon request (a 404 in the console)
 _STYLE = """
 body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1100px;margin:2em auto;
@@ -106,11 +104,6 @@ def _scrub_notebook(nb, prefixes: list[tuple[str, str]]):
     return nb
 
 
-def _manifest(folder: Path) -> list[dict]:
-    mf = Path(folder) / "manifest.json"
-    return json.loads(mf.read_text()) if mf.is_file() else []
-
-
 def _verdict_class(v: str) -> str:
     return {"holds": "holds", "differs": "differs"}.get(v, "untestable")
 
@@ -123,6 +116,7 @@ def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *
     from nbconvert import HTMLExporter
 
     from glaudit import claims as CL
+    from glaudit.reproduce import read_manifest
     from glaudit.safeio import output_directory
 
     notebooks_dir, figures_dir, tables_dir = map(Path, (notebooks_dir, figures_dir, tables_dir))
@@ -131,8 +125,6 @@ def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *
         from glaudit.errors import DataError
 
         raise DataError(notebooks_dir, "no executed notebooks (run `glaudit reproduce` first)")
-    import os
-
     named = {str(p): "." for p in [*(scrub or []), notebooks_dir.parent, paths.ROOT] if p}
     mirror = os.environ.get("GLAUDIT_AGC_MIRROR")
     if mirror:
@@ -140,7 +132,7 @@ def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *
         named[mirror.rstrip("/")] = "<AGC mirror>"
     named[str(Path.home())] = "~"
     prefixes = sorted(named.items(), key=lambda kv: len(kv[0]), reverse=True)
-    entries = _manifest(figures_dir) + _manifest(tables_dir)
+    entries = read_manifest(figures_dir) + read_manifest(tables_dir)
     claims = CL.evaluate(tables_dir)
     exporter = HTMLExporter(template_name="basic", exclude_input_prompt=True,
                             exclude_output_prompt=True)
@@ -155,7 +147,6 @@ def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *
             stem = nb_path.stem
             title, question = _question(nb)
             body, _ = exporter.from_notebook_node(_scrub_notebook(nb, prefixes))
-            body = _EMPTY_SCRIPT.sub("", body)
             body = _page(f"{stem} — {title}", f"<div class='notebook'>{body}</div>", depth=1)
             (site / "notebooks" / f"{stem}.html").write_text(body)
             mine = sorted({e["id"] for e in entries if e["notebook"] == stem})

@@ -71,10 +71,16 @@ def _rel(path: Path) -> str:
         return str(path.resolve())
 
 
+def read_manifest(folder: Path) -> list[dict]:
+    """The entries of ``folder/manifest.json`` (none when the folder has no manifest)."""
+    mf = Path(folder) / "manifest.json"
+    return json.loads(mf.read_text()) if mf.is_file() else []
+
+
 def update_manifest(folder: Path, entries: list[dict]) -> Path:
     """Replace the entries with the same (id, path) in ``folder/manifest.json``; keep others."""
     mf = folder / "manifest.json"
-    old = json.loads(mf.read_text()) if mf.is_file() else []
+    old = read_manifest(folder)
     keys = {(e["id"], e["path"]) for e in entries}
     merged = [e for e in old if (e["id"], e["path"]) not in keys] + entries
     merged.sort(key=lambda e: (e["notebook"], e["id"], e["path"]))
@@ -252,8 +258,7 @@ def check(profile_name: str, only: list[str] | None = None, *, scratch: Path | N
     run(profile_name, only, build_root=scratch, log=log)
     _, fresh_tables = output_dirs(profile, scratch)
     _, committed = output_dirs(profile)
-    made = json.loads((fresh_tables / "manifest.json").read_text()) \
-        if (fresh_tables / "manifest.json").is_file() else []
+    made = read_manifest(fresh_tables)
     out = []
     for entry in made:
         name = Path(entry["path"]).name
