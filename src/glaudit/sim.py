@@ -115,15 +115,25 @@ def physical_state(env) -> dict:
             "co2_air": float(co2dens2ppm(t, x[0] * 1e-6))}  # state is mg m-3
 
 
+def _weather_row(env):
+    e = env.unwrapped
+    return e.weather_data[min(e.timestep, len(e.weather_data) - 1)]
+
+
 def current_weather(env) -> dict:
-    """Outside weather driving the env's current step: radiation W m-2, t_out °C, rh_out %
-    (from gl-gym's outside vapour pressure) and wind m s-1."""
+    """Outside weather driving the env's current step that the components read: radiation
+    W m-2, t_out °C (every training step: kept to what the reward needs)."""
+    d = _weather_row(env)
+    return {"radiation": float(d[0]), "t_out": float(d[1])}
+
+
+def outside_air(env) -> dict:
+    """The rest of the outside weather of the current step, for traces: rh_out % (from gl-gym's
+    outside vapour pressure) and wind m s-1."""
     from gl_gym.environments.utils import vaporPres2rh
 
-    e = env.unwrapped
-    d = e.weather_data[min(e.timestep, len(e.weather_data) - 1)]
-    return {"radiation": float(d[0]), "t_out": float(d[1]),
-            "rh_out": float(vaporPres2rh(float(d[1]), float(d[2]))), "wind": float(d[4])}
+    d = _weather_row(env)
+    return {"rh_out": float(vaporPres2rh(float(d[1]), float(d[2]))), "wind": float(d[4])}
 
 
 class ResidualRuleWrapper(gym.Wrapper):

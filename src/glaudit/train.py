@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from glaudit import components as C
-from glaudit.sim import CONTROLS, EnvSpec, make_audit_env, physical_state
+from glaudit.sim import CONTROLS, EnvSpec, make_audit_env, outside_air, physical_state
 
 from glaudit.executor import parallel_map
 SCHEMA = 1  # bump when what a run computes changes, so old cache entries are not reused
@@ -98,11 +98,11 @@ def rollout(env, policy=None, *, seed: int = 0, label: str = "") -> pd.DataFrame
     step = 0
     while True:
         action = np.zeros(6, dtype=np.float32) if policy is None else policy(obs)
+        air = outside_air(env)  # the weather of this step, read before the step as the reward does
         obs, reward, term, trunc, info = env.step(action)
         row = {"step": step, "time": start + pd.Timedelta(seconds=(step + 1) * e.dt),
                "reward": float(reward), "native_reward": info["native_reward"],
-               "radiation": info["radiation"], "t_out": info["t_out"],
-               "rh_out": info["rh_out"], "wind": info["wind"]}
+               "radiation": info["radiation"], "t_out": info["t_out"], **air}
         row.update(physical_state(env))
         row["hour"] = float(env.unwrapped.hour_of_day)
         for i, c in enumerate(CONTROLS):
