@@ -32,7 +32,7 @@ import pandas as pd
 from glaudit import components as C
 from glaudit import stats
 from glaudit.data import readers as R
-from glaudit.data.daily import UNITS, daily_summary
+from glaudit.data.daily import UNITS, daily_summary, resources_summary
 from glaudit.data.store import DataStore
 from glaudit.data.teams import source_teams, team_data
 from glaudit.errors import DataError
@@ -78,43 +78,13 @@ def dataset(name: str) -> Dataset:
 
 
 # ------------------------------------------------------------------ 1. team days
-def _weather_days(weather: pd.DataFrame) -> pd.DataFrame:
-    """Daily outside-weather columns of :data:`UNITS` from a 5-min weather frame."""
-    w = weather.dropna(subset=["radiation"]).copy()
-    step_h = w["time"].diff().median() / pd.Timedelta("1h")
-    w["date"] = w["time"].dt.tz_localize(None).dt.normalize()
-    w["is_day"] = w["radiation"] > C.DAY_RADIATION
-    by = w.groupby("date")
-    return pd.DataFrame({
-        "radiation_sum": by["radiation"].sum() * step_h * 3600 / 1e6,
-        "radiation_day_mean": w.where(w["is_day"]).groupby(w["date"])["radiation"].mean(),
-        "day_hours": by["is_day"].sum() * step_h,
-        "t_out_mean": by["t_out"].mean()})
-
-
 def resources_days(store: DataStore, ds: Dataset, team: str) -> pd.DataFrame:
     """Daily summary of a team that has a daily resource table but no climate file (AGC2):
-    the resource and weather columns of :data:`UNITS`, climate columns NaN."""
+    :func:`glaudit.data.daily.resources_summary` of its ``Resources.csv`` and the weather."""
     if ds.name != "agc2":
         raise DataError(None, f"{ds.name}/{team}: no climate file and no resource-only summary "
                               "for this dataset")
-    res = R.agc2_resources(store, team).set_index("date")
-    wx = _weather_days(R.agc2_weather(store))
-    out = pd.DataFrame(index=res.index)
-    out = out.join(wx, how="left")
-    out["co2_dosing"] = res["co2_cons"]
-    out["heat_energy"] = res["heat_cons"]
-    out["lamp_kwh"] = res["elec_high"] + res["elec_low"]
-    for k in UNITS:
-        if k not in out.columns and k != "date":
-            out[k] = np.nan
-    out["coverage"] = 0.0
-    out = out.reset_index().rename(columns={"index": "date"})
-    out.insert(0, "team", team)
-    out.insert(0, "source", ds.source)
-    out = out[["source", "team", *UNITS.keys()]]
-    out.attrs["units"] = UNITS
-    return out
+    return resources_summary(ds.source, team, R.agc2_resources(store, team), R.agc2_weather(store))
 
 
 def teams_with_yields(yields: pd.DataFrame, ds: Dataset) -> list[str]:
@@ -136,9 +106,6 @@ def team_days(store: DataStore, ds: Dataset, teams: list[str] | None = None) -> 
         if team in with_climate:
             d = daily_summary(team_data(store, ds.source, team))
             kinds[team] = "climate"
-            if ds.name == "agc2":
-                res = R.agc2_resources(store, team).set_index("date")["co2_cons"]
-                d["co2_dosing"] = d["date"].map(res).astype(float)
         elif ds.resources_only:
             d = resources_days(store, ds, team)
             kinds[team] = "resources only"
@@ -146,6 +113,9 @@ def team_days(store: DataStore, ds: Dataset, teams: list[str] | None = None) -> 
             raise DataError(None, f"{ds.name}: team {team!r} has no climate file in the store "
                                   f"(present: {with_climate}) and {ds.name} has no daily "
                                   "resource summary to score it from")
+        if ds.name == "agc2":  # every team's dose from the same file
+            res = R.agc2_resources(store, team).set_index("date")["co2_cons"]
+            d["co2_dosing"] = d["date"].map(res).astype(float)
         frames.append(d)
     if not frames:
         return pd.DataFrame(columns=["dataset", "source", "team", *UNITS.keys()])

@@ -58,30 +58,63 @@ def daily_summary(td: TeamData, freq: str | None = None) -> pd.DataFrame:
         else np.nan,
         "lamp_hours": by["lamp"].sum(min_count=1) / 100.0 * step_h,
         "pipe_excess": by["pipe_excess"].mean(),
-        "radiation_sum": by["radiation"].sum(min_count=1) * step_h * 3600 / 1e6,
-        "radiation_day_mean": day.groupby(g["date"])["radiation"].mean(),
-        "day_hours": by["is_day"].sum() * step_h,
-        "t_out_mean": by["t_out"].mean(),
-    })
+    }).join(_weather_columns(g, step_h))
     out["vpd_mean"] = vpd_kpa(out["t_air_mean"], out["rh_mean"])
     out["co2_dosing"] = (by["co2_kg"].sum(min_count=1) if "co2_kg" in g else np.nan)
-    out["heat_energy"] = np.nan
-    out["lamp_kwh"] = np.nan
     if td.resources is not None:
-        res = td.resources.set_index("date")
-        if "co2_dosage" in res:  # AGC1 daily resource calculations
-            out["co2_dosing"] = res["co2_dosage"].reindex(out.index)
-        if "heat_energy" in res:
-            out["heat_energy"] = res["heat_energy"].reindex(out.index)
-        if "heat_cons" in res:
-            out["heat_energy"] = res["heat_cons"].reindex(out.index)
-        if "elec_lamp" in res:  # AGC1
-            out["lamp_kwh"] = res["elec_lamp"].reindex(out.index)
-        if "elec_high" in res:  # AGC2: electricity is (almost all) lamp use
-            out["lamp_kwh"] = (res["elec_high"] + res["elec_low"]).reindex(out.index)
-    out = out.reset_index()
-    out.insert(0, "team", td.team)
-    out.insert(0, "source", td.source)
+        _resource_columns(out, td.resources.set_index("date"))
+    return _finish(out, td.source, td.team)
+
+
+def resources_summary(source: str, team: str, resources: pd.DataFrame,
+                      weather: pd.DataFrame) -> pd.DataFrame:
+    """Daily summary of a team that has a daily resource table but no climate log (AGC2's
+    five non-Reference teams here): one row per resource day with the weather and resource
+    columns of :data:`UNITS`, the climate columns NaN and ``coverage`` 0."""
+    w = weather.dropna(subset=["radiation"]).copy()
+    step_h = w["time"].diff().median() / pd.Timedelta("1h")
+    w["date"] = w["time"].dt.tz_localize(None).dt.normalize()
+    res = resources.set_index("date")
+    out = pd.DataFrame(index=res.index).join(_weather_columns(w, step_h), how="left")
+    out["coverage"] = 0.0
+    _resource_columns(out, res)
+    return _finish(out, source, team)
+
+
+def _weather_columns(g: pd.DataFrame, step_h: float) -> pd.DataFrame:
+    """The daily outside-weather columns of :data:`UNITS` from a frame with ``date``,
+    ``radiation`` (W m-2) and ``t_out`` (°C) at a step of ``step_h`` hours."""
+    is_day = g["radiation"] > DAY_RADIATION
+    by = g.groupby("date")
+    return pd.DataFrame({
+        "radiation_sum": by["radiation"].sum(min_count=1) * step_h * 3600 / 1e6,
+        "radiation_day_mean": g["radiation"].where(is_day).groupby(g["date"]).mean(),
+        "day_hours": is_day.groupby(g["date"]).sum() * step_h,
+        "t_out_mean": by["t_out"].mean()})
+
+
+def _resource_columns(out: pd.DataFrame, res: pd.DataFrame) -> None:
+    """Fill CO2 dosing (AGC1), heat energy and lamp electricity from a daily resource table
+    indexed by date, where it has them (a column it lacks is left for :func:`_finish`, NaN)."""
+    if "co2_dosage" in res:  # AGC1 daily resource calculations
+        out["co2_dosing"] = res["co2_dosage"].reindex(out.index)
+    if "heat_energy" in res:
+        out["heat_energy"] = res["heat_energy"].reindex(out.index)
+    if "heat_cons" in res:
+        out["heat_energy"] = res["heat_cons"].reindex(out.index)
+    if "elec_lamp" in res:  # AGC1
+        out["lamp_kwh"] = res["elec_lamp"].reindex(out.index)
+    if "elec_high" in res:  # AGC2: electricity is (almost all) lamp use
+        out["lamp_kwh"] = (res["elec_high"] + res["elec_low"]).reindex(out.index)
+
+
+def _finish(out: pd.DataFrame, source: str, team: str) -> pd.DataFrame:
+    out = out.reset_index().rename(columns={"index": "date"})
+    for k in UNITS:
+        if k not in out.columns:
+            out[k] = np.nan
+    out.insert(0, "team", team)
+    out.insert(0, "source", source)
     out = out[["source", "team", *UNITS.keys()]]
     out.attrs["units"] = UNITS
     return out
