@@ -124,11 +124,12 @@ def original_w1(agg: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def calibration_first_gates(gates: pd.DataFrame, dist: pd.DataFrame, gate, preprint) -> pd.DataFrame:
+def calibration_first_gates(gates: pd.DataFrame, dist: pd.DataFrame, gate) -> pd.DataFrame:
     """``S7`` with the preprint's rows: state rollout, temperature guard, E1 timestep and daily
     W1, E1 row support, and the gate they make. ``gates`` is
     :func:`glaudit.calibrate.gates_table` (without its mean row), ``dist`` the per-context
     W1 rows of :func:`distances`, ``gate`` a :class:`glaudit.gates.GateResult`."""
+    from glaudit import preprint
     from glaudit.gates import GUARD_C
 
     n = len(gates)

@@ -14,8 +14,6 @@ STYLE = Path(__file__).with_name("glaudit.mplstyle")
 COLORS = ("#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#D55E00", "#F0E442", "#000000")
 PREPRINT = {"marker": "x", "color": "k", "markersize": 8, "linestyle": "none",
             "markeredgewidth": 1.6}
-#: Column widths (inches) for figures meant to be read at journal size.
-SINGLE_COLUMN, DOUBLE_COLUMN = 3.5, 7.2
 
 
 def use() -> None:

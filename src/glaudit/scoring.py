@@ -69,14 +69,6 @@ DATASETS = {
 }
 
 
-def dataset(name: str) -> Dataset:
-    if name not in DATASETS:
-        from glaudit.errors import ConfigError
-
-        raise ConfigError(f"unknown dataset {name!r}; known: {list(DATASETS)}")
-    return DATASETS[name]
-
-
 # ------------------------------------------------------------------ 1. team days
 def resources_days(store: DataStore, ds: Dataset, team: str) -> pd.DataFrame:
     """Daily summary of a team that has a daily resource table but no climate file (AGC2):
