@@ -162,6 +162,23 @@ def fidelity(traces: dict[tuple, pd.DataFrame], *, kind: str = "tree", depth: in
     return pd.DataFrame(rows)
 
 
+def fit_runs(traces: dict[tuple[str, int], pd.DataFrame], *, n_jobs: int | None = None,
+             seed: int = 0, **kw) -> pd.DataFrame:
+    """:func:`fidelity` of every (configuration, seed) trace, one task per trace through the
+    shared executor (seeded, so deterministic); ``config`` and ``seed`` columns in place of
+    the key."""
+    from functools import partial
+
+    from glaudit.executor import parallel_map
+
+    out = parallel_map(partial(fidelity, seed=seed, **kw), [({k: t},) for k, t in traces.items()],
+                       n_jobs=n_jobs, desc="rule fidelity")
+    df = pd.concat(out, ignore_index=True)
+    df["config"] = [k[0] for k in df["key"]]
+    df["seed"] = [k[1] for k in df["key"]]
+    return df.drop(columns="key")
+
+
 def trace_health(trace: pd.DataFrame) -> dict:
     """Rows, finite rows (every state, weather and control finite), and non-finite rows."""
     cols = ["t_air", "rh_air", "co2_air", "radiation", "t_out", *ACTUATORS]
