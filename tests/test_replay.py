@@ -116,3 +116,66 @@ def test_co2_unit_conversions_match_gl_gym_and_invert():
     mg = R.ppm_to_mg(t, ppm)
     np.testing.assert_allclose(R.mg_to_ppm(t, mg), ppm, rtol=1e-12)
     np.testing.assert_allclose(co2dens2ppm(t, mg * 1e-6), ppm, rtol=1e-9)
+
+
+# -- the fast path (issue 16): compiled CVODES against the interpreted reference ---------------
+FAST_TOLERANCE = {"t_air": 0.05, "rh_air": 0.5, "co2_air": 5.0}  # °C, pp, ppm: max over a window
+
+
+@pytest.mark.parametrize("actions", [{}, {"co2_dos": np.nan, "co2_sp": 800.0, "vent_lee": 0.0},
+                                     {"t_pipe": np.nan, "lamp": 0.0, "scr_energy": 0.0}])
+def test_fast_path_agrees_with_the_cvodes_reference_on_a_short_window(actions):
+    ctx = _ctx(hours=24, **actions)
+    fast, ref = R.replay(ctx), R.replay(ctx, method="cvodes")
+    assert fast.ok and ref.ok and fast.meta["method"] == R.DEFAULT_METHOD == "compiled"
+    assert ref.meta["method"] == "cvodes" and not fast.meta["fast_path_failure"]
+    for channel, tol in FAST_TOLERANCE.items():
+        diff = np.abs(fast.states[channel].to_numpy() - ref.states[channel].to_numpy()).max()
+        assert diff <= tol, (channel, diff)
+
+
+def test_fast_path_is_compiled_when_a_compiler_exists(tmp_path):
+    from glaudit import integrate
+
+    if integrate.compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    ext = integrate.compiled(integrate.greenlight_dae(), tmp_path)
+    assert ext is not None and ext.class_name() == "External"
+    assert [p.suffix for p in tmp_path.iterdir()] == [".so"]  # nothing but the library left
+    again = integrate.compiled(integrate.greenlight_dae(), tmp_path)  # cached: same file
+    assert len(list(tmp_path.iterdir())) == 1 and again is not None
+
+
+def test_replay_many_equals_one_replay_per_candidate():
+    ctx = _ctx(hours=12)
+    cands = [None, {"hAir": 4.0}, {"cLeakage": 3e-4}, {"hAir": -5.0, "hGh": -1.0}]
+    many = R.replay_many(ctx, cands)
+    for c, got in zip(cands, many):
+        one = R.replay(ctx, c)
+        assert got.ok == one.ok and got.error == one.error
+        if one.ok:
+            pd.testing.assert_frame_equal(got.states, one.states)
+            pd.testing.assert_frame_equal(got.hourly, one.hourly)
+    assert not many[-1].ok  # the failing candidate stays one failure
+
+
+def test_unknown_method_is_a_clear_error():
+    with pytest.raises(ConfigError, match="unknown replay method 'rk4'"):
+        R.replay(_ctx(hours=2), method="rk4")
+    with pytest.raises(ConfigError, match="2 parameter vectors but 1 scenarios"):
+        R.replay_many(_ctx(hours=2), [None, None], scenarios=[None])
+
+
+def test_fast_path_failure_falls_back_to_the_reference(monkeypatch):
+    ctx = _ctx(hours=3)
+
+    def broken(inp, method):
+        if method == "compiled":
+            return (None, None), "blow-up: non-finite or |T_air| > 80 °C"
+        return original(inp, method)
+
+    original = R._integrate
+    monkeypatch.setattr(R, "_integrate", broken)
+    res = R.replay(ctx)
+    assert res.ok and res.meta["method"] == "cvodes"
+    assert res.meta["fast_path_failure"].startswith("blow-up")

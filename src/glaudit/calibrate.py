@@ -198,8 +198,8 @@ def near_bounds(values: dict, tol: float = 0.05) -> pd.DataFrame:
 
 #: The code a search result depends on (package paths): changing any of it re-keys the cache,
 #: so a cached search and a recomputed one cannot differ.
-SEARCH_CODE = ("replay.py", "physics.py", "greenlight.py", "calibrate.py", "data/contract.py",
-               "data/teams.py", "data/readers.py", "data/csvio.py")
+SEARCH_CODE = ("replay.py", "integrate.py", "physics.py", "greenlight.py", "calibrate.py",
+               "data/contract.py", "data/teams.py", "data/readers.py", "data/csvio.py")
 
 
 def search_key(ids: list[str], spec: SearchSpec) -> str:

@@ -23,6 +23,13 @@ over their hour):
 
 Derived parameters are recomputed from base ones (:func:`parameter_vector`); gl-gym computes
 them once. Solver failures, NaN and blow-ups are caught and returned as a failed result.
+
+Integration (``method``): by default gl-gym's CVODES integrator (same tolerances) runs on the
+model compiled to C (:mod:`glaudit.integrate`), 2.7× faster per window than on CasADi's
+interpreted model, which stays available as the reference (``method="cvodes"``); over every
+replay context the two agree within 0.004 °C, 0.05 pp RH and 0.6 ppm CO2 (max over a window;
+``benchmarks/replay_throughput.py``). :func:`replay_many` integrates many parameter vectors of
+one context in one CasADi call.
 """
 from __future__ import annotations
 
@@ -152,38 +159,63 @@ def control_inputs(ctx: Context, p: np.ndarray) -> pd.DataFrame:
     return out
 
 
-@lru_cache(maxsize=4)
-def _step_function(dt: float = STEP_S):
-    """CasADi step G(x, u5, targets, d, p) -> x_next with the boiler tracking rule inside."""
-    import casadi as ca
-    from gl_gym.models.GreenLight.utils import define_model
+#: Integration methods of :func:`replay`: ``"compiled"`` (default: gl-gym's CVODES integrator,
+#: same tolerances, on the model compiled to C, :mod:`glaudit.integrate`) and ``"cvodes"``
+#: (gl-gym's own integrator on CasADi's interpreted model: the reference the fast path is checked
+#: against, ``benchmarks/replay_throughput.py`` and ``tests/test_replay.py``).
+METHODS = ("compiled", "cvodes")
+DEFAULT_METHOD = "compiled"
 
-    F = define_model(nx=28, nu=6, nd=10, n_params=208, dt=dt)
-    x = ca.SX.sym("x", 28)
-    uo = ca.SX.sym("uo", 5)      # co2, thscr, vent, lamp, blscr
-    tg = ca.SX.sym("tg", 5)      # pipe target, heat-setpoint target, use_pipe, CO2 sp, use_sp
-    d = ca.SX.sym("d", 10)
-    p = ca.SX.sym("p", 208)
+
+def _logged_controls(x, uo, tg, d):
+    """The six GreenLight controls of one step (SX): the boiler tracking rule and the CO2
+    setpoint proxy computed from the state at the step's start, the other logged actions held."""
+    import casadi as ca
+
     boil_pipe = PIPE_GAIN * (tg[0] - x[9])
     boil_air = HEAT_SP_GAIN * (tg[1] - x[2])
     boil = ca.fmin(1, ca.fmax(0, ca.if_else(tg[2] > 0.5, boil_pipe, boil_air)))
     co2_ppm = mg_to_ppm(x[2], x[0])
     co2_sp = ca.fmin(1, ca.fmax(0, (tg[3] - co2_ppm) / CO2_BAND)) * (d[0] > physics.DAY_RADIATION)
     co2 = ca.if_else(tg[4] > 0.5, co2_sp, uo[0])
-    u = ca.vertcat(boil, co2, uo[1:])
+    return ca.vertcat(boil, co2, uo[1:])
+
+
+@lru_cache(maxsize=4)
+def _step_function(method: str = DEFAULT_METHOD, dt: float = STEP_S):
+    """CasADi step G(x, u5, targets, d, p) -> (x_next, [uBoil, uCO2]) with the boiler tracking
+    rule and the CO2 proxy inside, integrated by ``method`` (see :data:`METHODS`)."""
+    import casadi as ca
+
+    if method not in METHODS:
+        raise ConfigError(f"unknown replay method {method!r}; known: {', '.join(METHODS)}")
+    x = ca.SX.sym("x", 28)
+    uo = ca.SX.sym("uo", 5)      # co2, thscr, vent, lamp, blscr
+    tg = ca.SX.sym("tg", 5)      # pipe target, heat-setpoint target, use_pipe, CO2 sp, use_sp
+    d = ca.SX.sym("d", 10)
+    p = ca.SX.sym("p", 208)
+    u = _logged_controls(x, uo, tg, d)
+    if method == "cvodes":
+        from gl_gym.models.GreenLight.utils import define_model
+
+        F = define_model(nx=28, nu=6, nd=10, n_params=208, dt=dt)
+    else:
+        from glaudit import integrate
+
+        F = integrate.cvodes(dt)
     xn = F(x0=x, u=u, p=ca.vertcat(d, p))["xf"]
-    return ca.Function("G", [x, uo, tg, d, p], [xn, ca.vertcat(boil, co2)])
+    return ca.Function("G", [x, uo, tg, d, p], [xn, u[:2]])
 
 
 @lru_cache(maxsize=16)
-def _window_function(n: int):
+def _window_function(n: int, method: str = DEFAULT_METHOD):
     """The step function accumulated over ``n`` steps (built once per window length)."""
-    return _step_function().mapaccum(n)
+    return _step_function(method).mapaccum(n)
 
 
-def warm_up(n: int = 864) -> bool:
-    """Build the CasADi functions in this process (e.g. in each parallel worker)."""
-    _window_function(n)
+def warm_up(n: int = 864, method: str = DEFAULT_METHOD) -> bool:
+    """Build (or load the compiled) CasADi functions in this process, e.g. in each worker."""
+    _window_function(n, method)
     return True
 
 
@@ -237,12 +269,24 @@ def initial_state(ctx: Context, d0: np.ndarray) -> np.ndarray:
     return x
 
 
-def replay(ctx: Context, overrides: Mapping | None = None,
-           scenario: Scenario | None = None) -> ReplayResult:
-    """Integrate the context's window open loop in one CasADi call; never raises for solver
-    trouble (returns ``ok=False`` with the reason). ``scenario`` adds model changes on top of
-    the parameter ``overrides`` (see :class:`Scenario`)."""
-    scenario = scenario or Scenario()
+#: Threads of one batched call (:func:`replay_many`): the two cores of the reference machine.
+THREADS = 2
+
+
+@dataclass
+class _Inputs:
+    """A window's integration inputs under one parameter vector (see :func:`replay`)."""
+
+    x0: np.ndarray
+    controls: np.ndarray   # (5, n): co2, thscr, vent, lamp, blscr
+    targets: np.ndarray    # (5, n): pipe target, heat-setpoint target, use_pipe, CO2 sp, use_sp
+    d: np.ndarray          # (n, 10) weather
+    p: np.ndarray          # (208,) integration parameters
+    meta: dict
+
+
+def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario) -> _Inputs | str:
+    """The integration inputs, or the reason (a string) why the context cannot be replayed."""
     p_controls = parameter_vector(overrides)
     p = parameter_vector({**dict(overrides or {}), **scenario.params}) if scenario.params \
         else p_controls
@@ -253,7 +297,7 @@ def replay(ctx: Context, overrides: Mapping | None = None,
         u = control_inputs(ctx, p_controls)
         x0 = initial_state(ctx, d[0])
     except DataError as exc:
-        return ReplayResult(ctx.id, False, f"input: {exc}")
+        return f"input: {exc}"
     n = len(d)
     use_pipe = u["t_pipe_target"].notna().any()
     targets = np.zeros((5, n))
@@ -267,25 +311,119 @@ def replay(ctx: Context, overrides: Mapping | None = None,
     if use_sp:
         targets[3] = u["co2_sp_target"].ffill().bfill().to_numpy()
         targets[4] = 1.0
+    meta = {"boiler_mode": "pipe tracking" if use_pipe else "heating setpoint",
+            "co2_mode": "setpoint tracking" if use_sp else "logged dosing",
+            "co2_capacity_kg_m2_h": float(p[109] / p[46] * 3600 * 1e-6)}
+    return _Inputs(x0, u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy().T, targets, d,
+                   p, meta)
+
+
+def _checked(X, B) -> tuple:
+    X, B = np.asarray(X), np.asarray(B)
+    if not np.isfinite(X).all() or np.abs(X[2]).max() > 80:
+        return (None, None), "blow-up: non-finite or |T_air| > 80 °C"
+    return (X, B), ""
+
+
+def _integrate(inp: _Inputs, method: str):
+    """((X, B), "") from one ``mapaccum`` call over the window, or ((None, None), reason) when the solver
+    raises, or the states are non-finite or blow up (|T_air| > 80 °C)."""
     try:
-        acc = _window_function(n)
-        X, B = acc(x0, u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy().T, targets,
-                   d.T, np.tile(p[:, None], (1, n)))
-        X, B = np.asarray(X), np.asarray(B)
+        return _checked(*_window_function(len(inp.d), method)(
+            inp.x0, inp.controls, inp.targets, inp.d.T, inp.p))
     except RuntimeError as exc:
-        return ReplayResult(ctx.id, False, f"solver: {str(exc).splitlines()[0][:200]}")
+        return (None, None), f"solver: {str(exc).splitlines()[0][:200]}"
+
+
+@lru_cache(maxsize=16)
+def _batch_function(n: int, m: int, method: str, threads: int):
+    return _window_function(n, method).map(m, "thread", threads)
+
+
+def _integrate_many(batch: list[_Inputs], method: str, threads: int) -> list:
+    """:func:`_integrate` of windows of one length in one threaded CasADi ``map`` call; when
+    that call raises, each window is integrated alone so that one failure stays one failure."""
+    n, m = len(batch[0].d), len(batch)
+    try:
+        X, B = _batch_function(n, m, method, threads)(
+            np.column_stack([b.x0 for b in batch]),
+            np.hstack([b.controls for b in batch]), np.hstack([b.targets for b in batch]),
+            np.hstack([b.d.T for b in batch]),
+            np.hstack([np.repeat(b.p[:, None], n, axis=1) for b in batch]))
+    except RuntimeError:
+        return [_integrate(b, method) for b in batch]
+    X, B = np.asarray(X), np.asarray(B)
+    return [_checked(X[:, k * n:(k + 1) * n], B[:, k * n:(k + 1) * n]) for k in range(m)]
+
+
+def _result(ctx: Context, inp: _Inputs, out, method: str, fallback: str,
+            scenario: Scenario) -> ReplayResult:
+    (X, B), failure = out
+    if failure:
+        return ReplayResult(ctx.id, False, failure, meta={"method": method,
+                                                          "fast_path_failure": fallback})
     t_air = X[2]
-    if not np.isfinite(X).all() or np.abs(t_air).max() > 80:
-        return ReplayResult(ctx.id, False, "blow-up: non-finite or |T_air| > 80 °C")
     states = pd.DataFrame({"time": ctx.weather["time"].to_numpy() + pd.Timedelta(seconds=STEP_S),
                            "t_air": t_air,
                            "rh_air": np.clip(100 * X[15] / _sat_vp(t_air), 0, 100),
                            "co2_air": mg_to_ppm(t_air, X[0]),
                            "vp_air": X[15], "t_pipe": X[9], "u_boil": B[0], "u_co2": B[1]})
-    meta = {"boiler_mode": "pipe tracking" if use_pipe else "heating setpoint",
-            "co2_mode": "setpoint tracking" if use_sp else "logged dosing",
-            "co2_capacity_kg_m2_h": float(p[109] / p[46] * 3600 * 1e-6)}
+    meta = {**inp.meta, "method": "cvodes" if fallback else method, "fast_path_failure": fallback}
     return observe(ReplayResult(ctx.id, True, states=states, meta=meta), ctx, scenario.observe)
+
+
+def _check_method(method: str | None) -> str:
+    method = method or DEFAULT_METHOD
+    if method not in METHODS:
+        raise ConfigError(f"unknown replay method {method!r}; known: {', '.join(METHODS)}")
+    return method
+
+
+def _with_fallback(inp: _Inputs, out, method: str) -> tuple:
+    """A failed fast-path window integrated again with the reference CVODES path."""
+    if out[1] and method != "cvodes":
+        return _integrate(inp, "cvodes"), out[1]
+    return out, ""
+
+
+def replay(ctx: Context, overrides: Mapping | None = None,
+           scenario: Scenario | None = None, method: str | None = None) -> ReplayResult:
+    """Integrate the context's window open loop in one CasADi call; never raises for solver
+    trouble (returns ``ok=False`` with the reason). ``scenario`` adds model changes on top of
+    the parameter ``overrides`` (see :class:`Scenario`). ``method`` is one of :data:`METHODS`
+    (default :data:`DEFAULT_METHOD`); when the fast path fails the window is integrated again
+    with CVODES and ``meta["fast_path_failure"]`` says why."""
+    method = _check_method(method)
+    scenario = scenario or Scenario()
+    inp = _prepare(ctx, overrides, scenario)
+    if isinstance(inp, str):
+        return ReplayResult(ctx.id, False, inp)
+    out, fallback = _with_fallback(inp, _integrate(inp, method), method)
+    return _result(ctx, inp, out, method, fallback, scenario)
+
+
+def replay_many(ctx: Context, overrides: list[Mapping | None],
+                scenarios: list[Scenario | None] | None = None, method: str | None = None,
+                threads: int = THREADS) -> list[ReplayResult]:
+    """:func:`replay` of one context under many parameter vectors (and scenarios), integrated
+    in one threaded CasADi call: no per-window process hand-over or pickling. The results are
+    those of :func:`replay`, in order (``tests/test_replay.py`` checks they are identical)."""
+    method = _check_method(method)
+    scenarios = [s or Scenario() for s in (scenarios or [None] * len(overrides))]
+    if len(scenarios) != len(overrides):
+        raise ConfigError(f"{len(overrides)} parameter vectors but {len(scenarios)} scenarios")
+    prepared = [_prepare(ctx, o, s) for o, s in zip(overrides, scenarios)]
+    results: list[ReplayResult | None] = [None] * len(prepared)
+    ready = [k for k, inp in enumerate(prepared) if not isinstance(inp, str)]
+    for k, inp in enumerate(prepared):
+        if isinstance(inp, str):
+            results[k] = ReplayResult(ctx.id, False, inp)
+    if ready:
+        outs = _integrate_many([prepared[k] for k in ready], method, threads)
+        for k, out in zip(ready, outs):
+            out, fallback = _with_fallback(prepared[k], out, method)
+            results[k] = _result(ctx, prepared[k], out, method, fallback, scenarios[k])
+    return results
 
 
 def observe(res: ReplayResult, ctx: Context,

@@ -1,0 +1,113 @@
+"""The replay's fast integrator: gl-gym's CVODES integrator, but on GreenLight's right-hand side
+and its Jacobian compiled to C with the system compiler instead of CasADi's interpreter.
+
+The solver, its tolerances (abstol = reltol = 1e-4) and its steps are those of gl-gym's
+``define_model``, so the fast path computes the same trajectory to round-off; only the cost of
+each right-hand-side and Jacobian evaluation falls. What was measured before choosing this
+(``benchmarks/replay_throughput.py`` prints the current figures):
+
+* CVODES spends most of a 5-min control step in the model: about 50 internal steps, 63
+  right-hand-side evaluations (≈ 8.5 µs each, 1,905 interpreted SX instructions) and 12
+  Jacobian evaluations (≈ 18 µs each) per step from a fresh start;
+* CasADi's ``jit`` options do not reach the CVODES plugin's internal functions, but an
+  integrator built on an ``external`` (compiled) DAE function whose library also holds
+  ``jac_<name>`` uses the compiled Jacobian: 2.6× faster per step, identical result;
+* a fixed-step linearly implicit scheme (ROS2, one Jacobian per 5-min step, 10 × 30 s) was
+  6× faster but missed the accuracy tolerance on 26 of 40 contexts and blew up on 14 (vents
+  open: the stack-driven ventilation flux is stiff and ∝ √ΔT, so one linearisation per step
+  does not hold); refreshing the Jacobian every sub-step did not cure it. Not used.
+
+The library is generated once, compiled and cached by a hash of its C source, the compiler
+and its flags under ``<glaudit cache>/compiled/`` (:func:`glaudit.paths.cache_dir`), written
+atomically (parallel workers may race; the last rename wins and all copies are equal).
+"""
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+log = logging.getLogger(__name__)
+
+#: gl-gym 0.3.2's CVODES options (``gl_gym.models.GreenLight.utils.define_model``).
+CVODES_OPTIONS = {"abstol": 1e-4, "reltol": 1e-4, "max_num_steps": 7e4}
+COMPILER_FLAGS = ("-O2", "-shared", "-fPIC")
+NX, NU, ND, NP = 28, 6, 10, 208
+
+
+def compiler() -> str | None:
+    """The C compiler (``$CC``, else ``cc`` or ``gcc`` on PATH), or None."""
+    for name in (os.environ.get("CC"), "cc", "gcc"):
+        if name and shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+def greenlight_dae():
+    """GreenLight's ODE as a CasADi DAE function with the integrator's input and output names
+    (t, x, z, p, u → ode, alg, quad, zero); ``p`` is the 10 weather values then the 208
+    parameters, as in gl-gym."""
+    import casadi as ca
+    from gl_gym.models.GreenLight.ode import ODE
+
+    t, z = ca.SX.sym("t"), ca.SX.sym("z", 0)
+    x, u, p = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", ND + NP)
+    empty = ca.SX(0, 1)
+    return ca.Function("glaudit_greenlight_ode", [t, x, z, p, u],
+                       [ODE(x, u, p[:ND], p[ND:]), empty, empty, empty],
+                       ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"])
+
+
+def compiled(fn, directory: Path | None = None):
+    """``fn`` and its Jacobian as generated C in one shared library, loaded with
+    ``casadi.external`` (which finds ``jac_<name>`` there), or None without a working C
+    compiler (with a warning)."""
+    import casadi as ca
+    from glaudit import paths
+
+    cc = compiler()
+    if cc is None:
+        log.warning("no C compiler found (set CC): the replay falls back to interpreted CVODES")
+        return None
+    directory = Path(directory or paths.cache_dir() / "compiled")
+    directory.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=directory) as tmp:
+        src = Path(tmp) / f"{fn.name()}.c"
+        gen = ca.CodeGenerator(src.name, {"with_header": False})
+        gen.add(fn)
+        gen.add(fn.jacobian())
+        cwd = os.getcwd()
+        try:
+            os.chdir(tmp)
+            gen.generate()
+        finally:
+            os.chdir(cwd)
+        key = hashlib.sha256(src.read_bytes() + repr((ca.__version__, cc, COMPILER_FLAGS))
+                             .encode()).hexdigest()[:16]
+        lib = directory / f"{fn.name()}-{key}.so"
+        if not lib.exists():
+            out = Path(tmp) / lib.name
+            done = subprocess.run([cc, *COMPILER_FLAGS, str(src), "-o", str(out), "-lm"],
+                                  capture_output=True, text=True)
+            if done.returncode != 0:
+                log.warning("compiling GreenLight failed (%s): interpreted CVODES is used",
+                            (done.stderr.strip().splitlines() or [done.returncode])[-1])
+                return None
+            os.replace(out, lib)
+    return ca.external(fn.name(), str(lib))
+
+
+@lru_cache(maxsize=4)
+def cvodes(dt: float, compile_model: bool = True):
+    """gl-gym's CVODES integrator over ``dt`` seconds (x0, u, p → xf), on the compiled model
+    when ``compile_model`` and a compiler is available, else on CasADi's interpreted one."""
+    import casadi as ca
+
+    dae = greenlight_dae()
+    oracle = (compiled(dae) if compile_model else None) or dae
+    return ca.integrator("F", "cvodes", oracle, 0.0, dt, dict(CVODES_OPTIONS))
