@@ -7,9 +7,11 @@ Jacobian evaluations per 5-min step × their cost) and the accuracy of the fast 
 reference on every replay context (tolerance 0.05 °C, 0.5 pp RH, 5 ppm CO2, max over the
 window).
 
-    GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/replay_throughput.py [--candidates 16]
+    GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/replay_throughput.py [--candidates 24]
 
-Last line: ``replay speedup vs env.step loop: X.XX`` (the best two-core fast configuration).
+The default of 24 candidates is the calibration search's (``tab:calibration_params``). Last
+line: ``replay speedup vs env.step loop: X.XX`` (the best two-core fast configuration against
+the one-process loop; target >= 10).
 """
 from __future__ import annotations
 
@@ -111,7 +113,7 @@ def main() -> None:
     from joblib import Parallel, delayed
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--candidates", type=int, default=16)
+    ap.add_argument("--candidates", type=int, default=24)
     ap.add_argument("--context", default="agc2/Reference/d001/impute")
     ap.add_argument("--skip-accuracy", action="store_true", help="only the speed lines")
     a = ap.parse_args()

@@ -65,12 +65,12 @@ def test_co2_setpoint_proxy_tracks_the_setpoint_by_day_only():
 
 
 def test_replay_matches_a_plain_step_loop():
-    """mapaccum over the step function equals calling the integrator step by step."""
+    """mapaccum over the step function equals calling gl-gym's integrator step by step."""
     import casadi as ca
     from gl_gym.models.GreenLight.utils import define_model
 
     ctx = _ctx(hours=3)
-    res = R.replay(ctx)
+    res = R.replay(ctx, method="cvodes")
     assert res.ok, res.error
     p = R.parameter_vector()
     d = R.weather_matrix(ctx)
@@ -150,12 +150,14 @@ def test_replay_many_equals_one_replay_per_candidate():
     ctx = _ctx(hours=12)
     cands = [None, {"hAir": 4.0}, {"cLeakage": 3e-4}, {"hAir": -5.0, "hGh": -1.0}]
     many = R.replay_many(ctx, cands)
-    for c, got in zip(cands, many):
+    threaded = R.replay_many(ctx, cands, threads=2)
+    for c, got, got2 in zip(cands, many, threaded):
         one = R.replay(ctx, c)
         assert got.ok == one.ok and got.error == one.error
         if one.ok:
-            pd.testing.assert_frame_equal(got.states, one.states)
-            pd.testing.assert_frame_equal(got.hourly, one.hourly)
+            for res in (got, got2):
+                pd.testing.assert_frame_equal(res.states, one.states)
+                pd.testing.assert_frame_equal(res.hourly, one.hourly)
     assert not many[-1].ok  # the failing candidate stays one failure
 
 

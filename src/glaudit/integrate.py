@@ -1,9 +1,11 @@
 """The replay's fast integrator: gl-gym's CVODES integrator, but on GreenLight's right-hand side
 and its Jacobian compiled to C with the system compiler instead of CasADi's interpreter.
 
-The solver, its tolerances (abstol = reltol = 1e-4) and its steps are those of gl-gym's
-``define_model``, so the fast path computes the same trajectory to round-off; only the cost of
-each right-hand-side and Jacobian evaluation falls. What was measured before choosing this
+The solver and its tolerances (abstol = reltol = 1e-4) are those of gl-gym's ``define_model``;
+the cost of each right-hand-side and Jacobian evaluation falls, and CVODES starts each 5-min
+interval with a 2-s trial step instead of its own estimate (about 5e-5 s here), which saves the
+ramp-up steps after every restart. The error control is unchanged, so the result is another
+solution at the same tolerance. What was measured before choosing this
 (``benchmarks/replay_throughput.py`` prints the current figures):
 
 * CVODES spends most of a 5-min control step in the model: about 50 internal steps, 63
@@ -11,7 +13,12 @@ each right-hand-side and Jacobian evaluation falls. What was measured before cho
   Jacobian evaluations (≈ 18 µs each) per step from a fresh start;
 * CasADi's ``jit`` options do not reach the CVODES plugin's internal functions, but an
   integrator built on an ``external`` (compiled) DAE function whose library also holds
-  ``jac_<name>`` uses the compiled Jacobian: 2.6× faster per step, identical result;
+  ``jac_<name>`` uses the compiled Jacobian: 2.6× faster per step, identical result to
+  round-off (max 0.003 °C over every context, from the sampled boiler and CO2 feedback);
+* a 2-s first step: a further 1.1–1.15× (max 0.006 °C, 0.10 pp, 1.5 ppm from the reference
+  over every context); 1e-3 tolerances instead: 1.25× but 0.49 pp and 4.7 ppm, at the edge
+  of the tolerance, so not used; the dense LAPACK or CSparse linear solvers, a lower maximum
+  BDF order and ``-O3 -march=native`` gave nothing measurable;
 * a fixed-step linearly implicit scheme (ROS2, one Jacobian per 5-min step, 10 × 30 s) was
   6× faster but missed the accuracy tolerance on 26 of 40 contexts and blew up on 14 (vents
   open: the stack-driven ventilation flux is stiff and ∝ √ΔT, so one linearisation per step
@@ -34,8 +41,9 @@ from pathlib import Path
 
 log = logging.getLogger(__name__)
 
-#: gl-gym 0.3.2's CVODES options (``gl_gym.models.GreenLight.utils.define_model``).
-CVODES_OPTIONS = {"abstol": 1e-4, "reltol": 1e-4, "max_num_steps": 7e4}
+#: gl-gym 0.3.2's CVODES options (``gl_gym.models.GreenLight.utils.define_model``) and the
+#: first trial step of each 5-min interval (s), chosen by measurement (see the module doc).
+CVODES_OPTIONS = {"abstol": 1e-4, "reltol": 1e-4, "max_num_steps": 7e4, "step0": 2.0}
 COMPILER_FLAGS = ("-O2", "-shared", "-fPIC")
 NX, NU, ND, NP = 28, 6, 10, 208
 

@@ -24,12 +24,13 @@ over their hour):
 Derived parameters are recomputed from base ones (:func:`parameter_vector`); gl-gym computes
 them once. Solver failures, NaN and blow-ups are caught and returned as a failed result.
 
-Integration (``method``): by default gl-gym's CVODES integrator (same tolerances) runs on the
-model compiled to C (:mod:`glaudit.integrate`), 2.7× faster per window than on CasADi's
-interpreted model, which stays available as the reference (``method="cvodes"``); over every
-replay context the two agree within 0.004 °C, 0.05 pp RH and 0.6 ppm CO2 (max over a window;
-``benchmarks/replay_throughput.py``). :func:`replay_many` integrates many parameter vectors of
-one context in one CasADi call.
+Integration (``method``): by default CVODES at gl-gym's tolerances runs on the model compiled
+to C (:mod:`glaudit.integrate`), about 3× faster per window than gl-gym's integrator on
+CasADi's interpreted model, which stays available as the reference (``method="cvodes"``). Over
+every replay context the two agree within 0.05 °C, 0.5 pp RH and 5 ppm CO2 (max over a window;
+measured: ``benchmarks/replay_throughput.py``; tested: ``tests/test_replay.py``).
+:func:`replay_many` integrates many parameter vectors of one context with the inputs they share
+prepared once.
 """
 from __future__ import annotations
 
@@ -159,8 +160,8 @@ def control_inputs(ctx: Context, p: np.ndarray) -> pd.DataFrame:
     return out
 
 
-#: Integration methods of :func:`replay`: ``"compiled"`` (default: gl-gym's CVODES integrator,
-#: same tolerances, on the model compiled to C, :mod:`glaudit.integrate`) and ``"cvodes"``
+#: Integration methods of :func:`replay`: ``"compiled"`` (default: CVODES at gl-gym's
+#: tolerances on the model compiled to C, :mod:`glaudit.integrate`) and ``"cvodes"``
 #: (gl-gym's own integrator on CasADi's interpreted model: the reference the fast path is checked
 #: against, ``benchmarks/replay_throughput.py`` and ``tests/test_replay.py``).
 METHODS = ("compiled", "cvodes")
@@ -269,8 +270,10 @@ def initial_state(ctx: Context, d0: np.ndarray) -> np.ndarray:
     return x
 
 
-#: Threads of one batched call (:func:`replay_many`): the two cores of the reference machine.
-THREADS = 2
+#: Threads of one batched call (:func:`replay_many`). Measured on 2 cores: a two-thread CasADi
+#: ``map`` gives 1.0–1.1× (each call checks its memory out under a mutex), two worker processes
+#: 1.3–1.8×; so one thread by default and processes (:mod:`glaudit.executor`) across contexts.
+THREADS = 1
 
 
 @dataclass
@@ -285,16 +288,25 @@ class _Inputs:
     meta: dict
 
 
-def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario) -> _Inputs | str:
-    """The integration inputs, or the reason (a string) why the context cannot be replayed."""
+def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario,
+             shared: dict | None = None) -> _Inputs | str:
+    """The integration inputs, or the reason (a string) why the context cannot be replayed.
+    ``shared`` (a dict kept across the candidates of one context) holds the weather matrix and
+    the control table, which depend on a candidate only through its CO2 capacity."""
+    shared = {} if shared is None else shared
     p_controls = parameter_vector(overrides)
     p = parameter_vector({**dict(overrides or {}), **scenario.params}) if scenario.params \
         else p_controls
     try:
-        d = weather_matrix(ctx)
+        if "weather" not in shared:
+            shared["weather"] = weather_matrix(ctx)
+        d = shared["weather"].copy()
         for change in scenario.weather:
             d = change(d)
-        u = control_inputs(ctx, p_controls)
+        cap = ("controls", float(p_controls[109]), float(p_controls[46]))
+        if cap not in shared:
+            shared[cap] = control_inputs(ctx, p_controls)
+        u = shared[cap]
         x0 = initial_state(ctx, d[0])
     except DataError as exc:
         return f"input: {exc}"
@@ -344,6 +356,8 @@ def _integrate_many(batch: list[_Inputs], method: str, threads: int) -> list:
     """:func:`_integrate` of windows of one length in one threaded CasADi ``map`` call; when
     that call raises, each window is integrated alone so that one failure stays one failure."""
     n, m = len(batch[0].d), len(batch)
+    if threads <= 1 or m == 1:  # a one-thread map is slower than one call per window
+        return [_integrate(b, method) for b in batch]
     try:
         X, B = _batch_function(n, m, method, threads)(
             np.column_stack([b.x0 for b in batch]),
@@ -363,7 +377,7 @@ def _result(ctx: Context, inp: _Inputs, out, method: str, fallback: str,
         return ReplayResult(ctx.id, False, failure, meta={"method": method,
                                                           "fast_path_failure": fallback})
     t_air = X[2]
-    states = pd.DataFrame({"time": ctx.weather["time"].to_numpy() + pd.Timedelta(seconds=STEP_S),
+    states = pd.DataFrame({"time": (ctx.weather["time"] + pd.Timedelta(seconds=STEP_S)).array,
                            "t_air": t_air,
                            "rh_air": np.clip(100 * X[15] / _sat_vp(t_air), 0, 100),
                            "co2_air": mg_to_ppm(t_air, X[0]),
@@ -405,14 +419,16 @@ def replay(ctx: Context, overrides: Mapping | None = None,
 def replay_many(ctx: Context, overrides: list[Mapping | None],
                 scenarios: list[Scenario | None] | None = None, method: str | None = None,
                 threads: int = THREADS) -> list[ReplayResult]:
-    """:func:`replay` of one context under many parameter vectors (and scenarios), integrated
-    in one threaded CasADi call: no per-window process hand-over or pickling. The results are
-    those of :func:`replay`, in order (``tests/test_replay.py`` checks they are identical)."""
+    """:func:`replay` of one context under many parameter vectors (and scenarios), with the
+    inputs they share (weather matrix, control table) prepared once and, for ``threads`` > 1,
+    all windows integrated in one threaded CasADi ``map`` call. The results are those of
+    :func:`replay`, in order (``tests/test_replay.py`` checks they are identical)."""
     method = _check_method(method)
     scenarios = [s or Scenario() for s in (scenarios or [None] * len(overrides))]
     if len(scenarios) != len(overrides):
         raise ConfigError(f"{len(overrides)} parameter vectors but {len(scenarios)} scenarios")
-    prepared = [_prepare(ctx, o, s) for o, s in zip(overrides, scenarios)]
+    shared: dict = {}
+    prepared = [_prepare(ctx, o, s, shared) for o, s in zip(overrides, scenarios)]
     results: list[ReplayResult | None] = [None] * len(prepared)
     ready = [k for k, inp in enumerate(prepared) if not isinstance(inp, str)]
     for k, inp in enumerate(prepared):
