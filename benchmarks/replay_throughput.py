@@ -57,10 +57,17 @@ def _half(ctx, cands):
     return R.replay_many(ctx, cands, threads=1)
 
 
+REPEATS = 3  # each rate is the best of this many runs (as timeit): this 2-core VM is noisy
+
+
 def rate(fn, n: int) -> float:
-    t = time.perf_counter()
-    fn()
-    return n / (time.perf_counter() - t)
+    """Windows per second of ``fn`` (which evaluates ``n`` windows), best of :data:`REPEATS`."""
+    best = np.inf
+    for _ in range(REPEATS):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return n / best
 
 
 def evaluations_per_step(ctx) -> dict:
@@ -124,11 +131,11 @@ def main() -> None:
 
     R.replay(ctx, method="cvodes")  # build the CasADi functions once, as a search does
     R.replay_many(ctx, cands[:2])
-    loop = []
-    loop_rate = rate(lambda: loop.extend(env_step_replay(ctx, c) for c in cands[:2]), 2)
+    loop_rate = rate(lambda: [env_step_replay(ctx, c) for c in cands[:2]], 2)
+    loop = [env_step_replay(ctx, c) for c in cands[:2]]
     ref_rate = rate(lambda: [R.replay(ctx, c, method="cvodes") for c in cands[:4]], 4)
-    fast = []
-    single_rate = rate(lambda: fast.extend(R.replay(ctx, c) for c in cands), m)
+    single_rate = rate(lambda: [R.replay(ctx, c) for c in cands], m)
+    fast = [R.replay(ctx, c) for c in cands[:2]]
     batched_rate = rate(lambda: R.replay_many(ctx, cands, threads=2), m)
     halves = [cands[: m // 2], cands[m // 2:]]
     with Parallel(n_jobs=2) as pool:  # one pool for the whole search, as calibrate.search
