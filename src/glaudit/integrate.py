@@ -46,6 +46,11 @@ log = logging.getLogger(__name__)
 CVODES_OPTIONS = {"abstol": 1e-4, "reltol": 1e-4, "max_num_steps": 7e4, "step0": 2.0}
 COMPILER_FLAGS = ("-O2", "-shared", "-fPIC")
 NX, NU, ND, NP = 28, 6, 10, 208
+#: Inputs (t, x, z, p, u) the compiled model is differentiable in: the states only. CVODES needs
+#: nothing else (the Newton matrix), and the full Jacobian with its weather, parameter and
+#: control blocks costs 8,637 instructions against 3,282; derivatives of a replay with respect
+#: to parameters are therefore not available from this model (use ``method="cvodes"``).
+DIFFERENTIABLE = (False, True, True, False, False)
 
 
 def compiler() -> str | None:
@@ -68,7 +73,8 @@ def greenlight_dae():
     empty = ca.SX(0, 1)
     return ca.Function("glaudit_greenlight_ode", [t, x, z, p, u],
                        [ODE(x, u, p[:ND], p[ND:]), empty, empty, empty],
-                       ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"])
+                       ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"],
+                       {"is_diff_in": list(DIFFERENTIABLE)})
 
 
 def compiled(fn, directory: Path | None = None):
@@ -107,7 +113,7 @@ def compiled(fn, directory: Path | None = None):
                             (done.stderr.strip().splitlines() or [done.returncode])[-1])
                 return None
             os.replace(out, lib)
-    return ca.external(fn.name(), str(lib))
+    return ca.external(fn.name(), str(lib), {"is_diff_in": list(DIFFERENTIABLE)})
 
 
 @lru_cache(maxsize=4)
