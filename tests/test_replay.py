@@ -181,3 +181,16 @@ def test_fast_path_failure_falls_back_to_the_reference(monkeypatch):
     res = R.replay(ctx)
     assert res.ok and res.meta["method"] == "cvodes"
     assert res.meta["fast_path_failure"].startswith("blow-up")
+
+
+def test_boiler_mode_says_when_no_heating_is_logged():
+    assert R.replay(_ctx(hours=3)).meta["boiler_mode"] == "pipe tracking"
+    assert R.replay(_ctx(hours=3, t_pipe=np.nan)).meta["boiler_mode"] == "heating setpoint"
+    res = R.replay(_ctx(hours=3, t_pipe=np.nan, t_heat_sp=np.nan))
+    assert res.ok and res.meta["boiler_mode"].startswith("off")
+    assert (res.states["u_boil"] == 0).all()
+    from glaudit.gap.diagnose import input_tracking
+
+    rows = input_tracking(_ctx(hours=3, t_pipe=np.nan, t_heat_sp=np.nan), res)
+    assert [r["input"] for r in rows][0] == "heating" and "stays off" in rows[0]["note"]
+    assert all(r["input"] != "t_pipe" for r in rows)

@@ -323,7 +323,9 @@ def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario,
     if use_sp:
         targets[3] = u["co2_sp_target"].ffill().bfill().to_numpy()
         targets[4] = 1.0
-    meta = {"boiler_mode": "pipe tracking" if use_pipe else "heating setpoint",
+    heating_logged = use_pipe or u["t_heat_target"].notna().any()
+    meta = {"boiler_mode": "pipe tracking" if use_pipe else "heating setpoint" if heating_logged
+            else "off (no pipe temperature or heating setpoint logged)",
             "co2_mode": "setpoint tracking" if use_sp else "logged dosing",
             "co2_capacity_kg_m2_h": float(p[109] / p[46] * 3600 * 1e-6)}
     return _Inputs(x0, u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy().T, targets, d,

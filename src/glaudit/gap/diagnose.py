@@ -292,6 +292,10 @@ def input_tracking(ctx: Context, res: R.ReplayResult) -> list[dict]:
     if "t_pipe" in a and a["t_pipe"].notna().any():
         row("t_pipe", "°C", h["t_pipe"].to_numpy(float), a["t_pipe"].to_numpy(float),
             "replayed pipe temperature (boiler tracking rule) vs logged")
+    if res.meta.get("boiler_mode", "").startswith("off"):
+        out.append({"input": "heating", "units": "-", "n": 0, "bias": None, "rmse": None,
+                    "note": "no pipe temperature or heating setpoint logged: the replayed "
+                            "boiler stays off, so cold-hour residuals may be a missing input"})
     if "co2_dos" in a and a["co2_dos"].notna().any():
         cap = res.meta.get("co2_capacity_kg_m2_h", np.nan)
         row("co2_dos", "kg m-2 h-1", h["u_co2"].to_numpy(float) * cap,
