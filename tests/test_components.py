@@ -105,7 +105,16 @@ def test_vectorised_twin_equals_scalar():
         r = df.iloc[i]
         one = C.score_timestep(r[list(C.STATE_KEYS)], r[list(C.WEATHER_KEYS)],
                                r[list(C.ACTION_KEYS)], "cucumber")
-        assert one == pytest.approx(vec.iloc[i].to_dict())
+        assert one == vec.iloc[i].to_dict()  # one formula: equal to the last bit
+
+
+def test_components_are_keyword_built_entries():
+    c = C.component("light")
+    with pytest.raises(TypeError):
+        C.Component("x", "X", c.timestep, c.daily, *["-"] * 7)
+    assert C._scalar_scores.__doc__ and set(C._scalar_scores(
+        {**dict.fromkeys(C.STATE_KEYS, 20.0), "radiation": 10.0, "t_out": 5.0,
+         **dict.fromkeys(C.ACTION_KEYS, 0.5)}, "tomato")) == set(C.NAMES)
 
 
 def test_daily_proxies_on_a_crafted_day():

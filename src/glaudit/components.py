@@ -13,12 +13,15 @@ Inputs of the timestep score (arrays or scalars):
   convention (``thscr`` = 1: thermal screen closed, i.e. deployed);
 * crop: ``tomato``, ``cherry_tomato`` or ``cucumber``.
 
-Where Table S1a is exact, the formulas are its formulas. Where it leaves a coefficient open we
+Where Table S1a is exact, the formulas are its formulas and its numbers are named once in
+:data:`S1A` (timestep) and :data:`S1A_DAILY` (AGC proxies). Where it leaves a coefficient open we
 chose one; all choices are in :data:`CHOSEN` and fixed. Daytime is outside radiation > 50 W m-2.
+Each timestep formula is written once and evaluated either on arrays (:data:`ARRAYS`) or, in the
+reward wrapper's hot path, on plain floats (:data:`FLOATS`); each component is one keyword-built
+:class:`Component` entry.
 """
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -68,82 +71,178 @@ vpd_kpa = physics.vpd_kpa  # preprint eq. 3, defined once in glaudit.physics
 
 
 def setpoint(radiation, crop: str):
-    """Temperature setpoint (°C) under the radiation-derived day flag."""
-    day, night = SETPOINTS[_crop(crop)]
-    return np.where(np.asarray(radiation, float) > DAY_RADIATION, day, night)
+    """Temperature setpoint (°C) under the radiation-derived day flag (arrays)."""
+    return _sp({"radiation": radiation}, crop, ARRAYS)[1]
+
+
+#: Table S1a's own numbers (the chosen ones are in :data:`CHOSEN`), each named once.
+S1A = {
+    "comfort_weight": 0.1,          # temperature comfort 0.1 max(0, 1 − |T − T_sp| / 5)
+    "comfort_span": 5.0,            # °C
+    "direction_band": 1.5,          # °C either side of T_sp before a direction is scored
+    "direction_right": 0.05,        # weight of the corrective actuator
+    "direction_wrong": 0.03,        # weight of the opposing actuator
+    "co2_min_radiation": 100.0,     # W m-2
+    "co2_max_vent": 0.3,            # vent opening (0..1)
+    "co2_max_ppm": 800.0,           # ppm
+    "vpd_band": (0.5, 1.2),         # kPa: the comfort band
+    "vpd_high": 1.5,                # kPa: above it ventilation is penalised
+    "vpd_reward": 0.04,             # in the band
+    "light_max_radiation": 100.0,   # W m-2: a low-light day
+    "light_weight": 0.02,
+    "screen_hot_radiation": 400.0,  # W m-2
+    "screen_hot_excess": 2.0,       # °C above T_sp
+    "screen_dull_radiation": 150.0,  # W m-2
+    "actuation_weight": 0.03,       # −0.03 (0.3 u_boil c_cold + 0.2 u_CO2 + 0.15 u_lamp c_dark)
+    "actuation_heat": 0.3,
+    "actuation_co2": 0.2,
+    "actuation_lamp": 0.15,
+}
+
+
+#: Numbers of the daily AGC proxies (Table S1a's AGC column), each named once.
+S1A_DAILY = {
+    "direction_band": 2.0,      # °C: mean day/night deviation before a direction is scored
+    "heat_scale": 10.0,         # heating proxy / 10 (MJ m-2 d-1, else °C pipe excess)
+    "vent_scale": 100.0,        # vent % / 100
+    "co2_scale": 0.3,           # CO2 dosage / 0.3 kg m-2 d-1
+    "lamp_scale": 3.0,          # lamp proxy / 3 kWh m-2 d-1
+    "hot_light_factor": 3.0,    # a hot bright day: radiation sum > 3 × the crop's light threshold
+}
+
+
+class _Arrays:
+    """Operations of the timestep formulas on arrays (frames, traces)."""
+
+    where = staticmethod(np.where)
+    maximum = staticmethod(np.maximum)
+    clip = staticmethod(np.clip)
+    abs = staticmethod(np.abs)
+    and_ = staticmethod(np.logical_and)
+    or_ = staticmethod(np.logical_or)
+    not_ = staticmethod(np.logical_not)
+    vpd = staticmethod(physics.vpd_kpa)
+
+    @staticmethod
+    def value(v):
+        return np.asarray(v, float)
+
+
+class _Floats:
+    """The same operations on plain floats: the reward wrapper's hot path, 20× faster than
+    numpy on 0-d arrays. One formula serves both (``tests/test_components.py`` checks it)."""
+
+    @staticmethod
+    def where(c, a, b):
+        return a if c else b
+
+    maximum = staticmethod(max)
+    abs = staticmethod(abs)
+    value = staticmethod(float)
+
+    @staticmethod
+    def clip(v, lo, hi):
+        return min(hi, max(lo, v))
+
+    @staticmethod
+    def and_(a, b):
+        return a and b
+
+    @staticmethod
+    def or_(a, b):
+        return a or b
+
+    @staticmethod
+    def not_(a):
+        return not a
+
+    @staticmethod
+    def vpd(t, rh):
+        return float(physics.vpd_kpa(t, rh))
+
+
+ARRAYS, FLOATS = _Arrays(), _Floats()
+
+
+def _sp(x: Mapping, crop: str, B) -> tuple:
+    """(day flag, temperature setpoint °C) of a step under the radiation day flag."""
+    day_sp, night_sp = SETPOINTS[_crop(crop)]
+    day = B.value(x["radiation"]) > DAY_RADIATION
+    return day, B.where(day, day_sp, night_sp)
 
 
 # ------------------------------------------------------------------ timestep scores
-def ts_temperature_comfort(x: Mapping, crop: str):
-    sp = setpoint(x["radiation"], crop)
-    return 0.1 * np.maximum(0.0, 1.0 - np.abs(np.asarray(x["t_air"], float) - sp) / 5.0)
+# Each takes the step inputs ``x`` (see the module doc), the crop and the operations ``B``
+# (:data:`ARRAYS` by default, :data:`FLOATS` for one step).
+def ts_temperature_comfort(x: Mapping, crop: str, B=ARRAYS):
+    _, sp = _sp(x, crop, B)
+    return S1A["comfort_weight"] * B.maximum(
+        0.0, 1.0 - B.abs(B.value(x["t_air"]) - sp) / S1A["comfort_span"])
 
 
-def ts_temperature_direction(x: Mapping, crop: str):
-    sp = setpoint(x["radiation"], crop)
-    t = np.asarray(x["t_air"], float)
-    boil, vent = np.asarray(x["boil"], float), np.asarray(x["vent"], float)
-    hot = 0.05 * vent - 0.03 * boil
-    cold = 0.05 * boil - 0.03 * vent
-    return np.where(t > sp + 1.5, hot, np.where(t < sp - 1.5, cold, 0.0))
+def ts_temperature_direction(x: Mapping, crop: str, B=ARRAYS):
+    _, sp = _sp(x, crop, B)
+    t, boil, vent = B.value(x["t_air"]), B.value(x["boil"]), B.value(x["vent"])
+    right, wrong, band = S1A["direction_right"], S1A["direction_wrong"], S1A["direction_band"]
+    hot = right * vent - wrong * boil
+    cold = right * boil - wrong * vent
+    return B.where(t > sp + band, hot, B.where(t < sp - band, cold, 0.0))
 
 
-def ts_co2_direction(x: Mapping, crop: str):
+def ts_co2_direction(x: Mapping, crop: str, B=ARRAYS):
+    day, _ = _sp(x, crop, B)
+    rad, u, vent = B.value(x["radiation"]), B.value(x["co2"]), B.value(x["vent"])
+    good = B.and_(B.and_(day, rad > S1A["co2_min_radiation"]),
+                  B.and_(vent < S1A["co2_max_vent"], B.value(x["co2_air"]) < S1A["co2_max_ppm"]))
+    bad = B.or_(B.not_(day), vent >= S1A["co2_max_vent"])
+    return B.where(good, CHOSEN["co2_reward"] * u, B.where(bad, -CHOSEN["co2_penalty"] * u, 0.0))
+
+
+def ts_humidity_vpd(x: Mapping, crop: str, B=ARRAYS):
     _crop(crop)
-    rad = np.asarray(x["radiation"], float)
-    u, vent = np.asarray(x["co2"], float), np.asarray(x["vent"], float)
-    day = rad > DAY_RADIATION
-    good = day & (rad > 100.0) & (vent < 0.3) & (np.asarray(x["co2_air"], float) < 800.0)
-    bad = ~day | (vent >= 0.3)
-    return np.where(good, CHOSEN["co2_reward"] * u, np.where(bad, -CHOSEN["co2_penalty"] * u, 0.0))
-
-
-def ts_humidity_vpd(x: Mapping, crop: str):
-    _crop(crop)
-    v = vpd_kpa(x["t_air"], x["rh_air"])
-    vent = np.asarray(x["vent"], float)
+    v = B.vpd(x["t_air"], x["rh_air"])
+    vent = B.value(x["vent"])
+    lo, hi = S1A["vpd_band"]
     low = CHOSEN["vpd_low_vent"] * (2.0 * vent - 1.0)
     high = -CHOSEN["vpd_high_vent"] * vent
-    return np.where((v >= 0.5) & (v <= 1.2), 0.04,
-                    np.where(v < 0.5, low, np.where(v > 1.5, high, 0.0)))
+    return B.where(B.and_(v >= lo, v <= hi), S1A["vpd_reward"],
+                   B.where(v < lo, low, B.where(v > S1A["vpd_high"], high, 0.0)))
 
 
-def ts_light(x: Mapping, crop: str):
-    _crop(crop)
-    rad = np.asarray(x["radiation"], float)
-    lamp = np.asarray(x["lamp"], float)
-    day = rad > DAY_RADIATION
-    return np.where(day & (rad < 100.0), 0.02 * lamp, np.where(~day, -0.02 * lamp, 0.0))
+def ts_light(x: Mapping, crop: str, B=ARRAYS):
+    day, _ = _sp(x, crop, B)
+    rad, lamp = B.value(x["radiation"]), B.value(x["lamp"])
+    w = S1A["light_weight"]
+    return B.where(B.and_(day, rad < S1A["light_max_radiation"]), w * lamp,
+                   B.where(B.not_(day), -w * lamp, 0.0))
 
 
-def ts_screen(x: Mapping, crop: str):
-    rad = np.asarray(x["radiation"], float)
-    deployed = np.asarray(x["thscr"], float)  # GreenLight: 1 = closed
-    t = np.asarray(x["t_air"], float)
-    sp = setpoint(rad, crop)
-    day = rad > DAY_RADIATION
+def ts_screen(x: Mapping, crop: str, B=ARRAYS):
+    day, sp = _sp(x, crop, B)
+    rad, t = B.value(x["radiation"]), B.value(x["t_air"])
+    deployed = B.value(x["thscr"])  # GreenLight: 1 = closed
     c = CHOSEN["screen"]
-    shade = day & (rad > 400.0) & (t > sp + 2.0)
-    dull = day & (rad < 150.0)
-    return np.where(shade, c * deployed, np.where(dull, -c * deployed,
-                                                  np.where(~day, c * deployed, 0.0)))
+    shade = B.and_(B.and_(day, rad > S1A["screen_hot_radiation"]),
+                   t > sp + S1A["screen_hot_excess"])
+    dull = B.and_(day, rad < S1A["screen_dull_radiation"])
+    return B.where(shade, c * deployed, B.where(dull, -c * deployed,
+                                                B.where(B.not_(day), c * deployed, 0.0)))
 
 
-def cold_factor(t_out, sp):
-    f = CHOSEN["weather_floor"]
-    return np.clip((np.asarray(sp, float) - np.asarray(t_out, float)) / CHOSEN["cold_ref"], f, 1.0)
+def cold_factor(t_out, sp, B=ARRAYS):
+    return B.clip((B.value(sp) - B.value(t_out)) / CHOSEN["cold_ref"], CHOSEN["weather_floor"], 1.0)
 
 
-def dark_factor(radiation):
-    f = CHOSEN["weather_floor"]
-    return np.clip(1.0 - np.asarray(radiation, float) / CHOSEN["dark_ref"], f, 1.0)
+def dark_factor(radiation, B=ARRAYS):
+    return B.clip(1.0 - B.value(radiation) / CHOSEN["dark_ref"], CHOSEN["weather_floor"], 1.0)
 
 
-def ts_actuation_proxy(x: Mapping, crop: str):
-    sp = setpoint(x["radiation"], crop)
-    return -0.03 * (0.3 * np.asarray(x["boil"], float) * cold_factor(x["t_out"], sp)
-                    + 0.2 * np.asarray(x["co2"], float)
-                    + 0.15 * np.asarray(x["lamp"], float) * dark_factor(x["radiation"]))
+def ts_actuation_proxy(x: Mapping, crop: str, B=ARRAYS):
+    _, sp = _sp(x, crop, B)
+    return -S1A["actuation_weight"] * (
+        S1A["actuation_heat"] * B.value(x["boil"]) * cold_factor(x["t_out"], sp, B)
+        + S1A["actuation_co2"] * B.value(x["co2"])
+        + S1A["actuation_lamp"] * B.value(x["lamp"]) * dark_factor(x["radiation"], B))
 
 
 # ------------------------------------------------------------------ AGC daily proxies
@@ -166,8 +265,9 @@ def _lamp_proxy(d: pd.DataFrame):
 
 def dy_temperature_comfort(d: pd.DataFrame, crop: str):
     day_sp, night_sp = SETPOINTS[_crop(crop)]
-    a = 0.1 * np.maximum(0.0, 1.0 - np.abs(d["t_air_day"] - day_sp) / 5.0)
-    b = 0.1 * np.maximum(0.0, 1.0 - np.abs(d["t_air_night"] - night_sp) / 5.0)
+    w, span = S1A["comfort_weight"], S1A["comfort_span"]
+    a = w * np.maximum(0.0, 1.0 - np.abs(d["t_air_day"] - day_sp) / span)
+    b = w * np.maximum(0.0, 1.0 - np.abs(d["t_air_night"] - night_sp) / span)
     return (a.fillna(b) + b.fillna(a)) / 2.0
 
 
@@ -179,33 +279,37 @@ def _daily_deviation(d, crop):
 
 def dy_temperature_direction(d: pd.DataFrame, crop: str):
     dev = _daily_deviation(d, crop)
-    heat, vent = _unit(_heating_proxy(d), 10.0), _unit(d["vent_mean"], 100.0)
-    return np.where(dev > 2.0, 0.05 * vent - 0.03 * heat,
-                    np.where(dev < -2.0, 0.05 * heat - 0.03 * vent, 0.0))
+    heat = _unit(_heating_proxy(d), S1A_DAILY["heat_scale"])
+    vent = _unit(d["vent_mean"], S1A_DAILY["vent_scale"])
+    right, wrong, band = S1A["direction_right"], S1A["direction_wrong"], S1A_DAILY["direction_band"]
+    return np.where(dev > band, right * vent - wrong * heat,
+                    np.where(dev < -band, right * heat - wrong * vent, 0.0))
 
 
 def dy_co2_direction(d: pd.DataFrame, crop: str):
     thr = LIGHT_THRESHOLD[_crop(crop)]
-    u = np.minimum(np.asarray(d["co2_dosing"], float) / 0.3, 1.0)
-    vent = np.asarray(d["vent_mean"], float) / 100.0
+    u = np.minimum(np.asarray(d["co2_dosing"], float) / S1A_DAILY["co2_scale"], 1.0)
+    vent = np.asarray(d["vent_mean"], float) / S1A_DAILY["vent_scale"]
     light = np.asarray(d["radiation_sum"], float) > thr
-    good = light & (vent < 0.3) & (np.asarray(d["co2_day_mean"], float) < 800.0)
-    bad = ~light | (vent >= 0.3)
+    good = light & (vent < S1A["co2_max_vent"]) & \
+        (np.asarray(d["co2_day_mean"], float) < S1A["co2_max_ppm"])
+    bad = ~light | (vent >= S1A["co2_max_vent"])
     return np.where(good, CHOSEN["co2_reward"] * u, np.where(bad, -CHOSEN["co2_penalty"] * u, 0.0))
 
 
 def dy_humidity_vpd(d: pd.DataFrame, crop: str):
     _crop(crop)
     v = vpd_kpa(d["t_air_mean"], d["rh_mean"])
-    low = -0.04 * np.minimum(1.0, (0.5 - v) / CHOSEN["daily_vpd_span_low"])
-    high = -0.04 * np.minimum(1.0, (v - 1.2) / CHOSEN["daily_vpd_span_high"])
-    return np.where((v >= 0.5) & (v <= 1.2), 0.04, np.where(v < 0.5, low, high))
+    lo, hi, r = *S1A["vpd_band"], S1A["vpd_reward"]
+    low = -r * np.minimum(1.0, (lo - v) / CHOSEN["daily_vpd_span_low"])
+    high = -r * np.minimum(1.0, (v - hi) / CHOSEN["daily_vpd_span_high"])
+    return np.where((v >= lo) & (v <= hi), r, np.where(v < lo, low, high))
 
 
 def dy_light(d: pd.DataFrame, crop: str):
     thr = LIGHT_THRESHOLD[_crop(crop)]
-    lamp = np.minimum(np.asarray(_lamp_proxy(d), float) / 3.0, 1.0)
-    return np.where(np.asarray(d["radiation_sum"], float) < thr, 0.02 * lamp, 0.0)
+    lamp = np.minimum(np.asarray(_lamp_proxy(d), float) / S1A_DAILY["lamp_scale"], 1.0)
+    return np.where(np.asarray(d["radiation_sum"], float) < thr, S1A["light_weight"] * lamp, 0.0)
 
 
 def dy_screen(d: pd.DataFrame, crop: str):
@@ -215,7 +319,8 @@ def dy_screen(d: pd.DataFrame, crop: str):
     s_day = np.nan_to_num(np.asarray(d["screen_day_mean"], float)) / 100.0
     s_night = np.nan_to_num(np.asarray(d["screen_night_mean"], float)) / 100.0
     c = CHOSEN["screen"]
-    hot = (rs > 3.0 * thr) & (np.asarray(d["t_air_day"], float) > day_sp + 2.0)
+    hot = (rs > S1A_DAILY["hot_light_factor"] * thr) & \
+        (np.asarray(d["t_air_day"], float) > day_sp + S1A["screen_hot_excess"])
     day_part = np.where(hot, c * s_day, np.where(rs < thr, -c * s_day, 0.0))
     return (day_part + c * s_night) / 2.0
 
@@ -225,13 +330,15 @@ def dy_actuation_proxy(d: pd.DataFrame, crop: str):
     f = CHOSEN["weather_floor"]
     c_cold = np.clip((night_sp - np.asarray(d["t_out_mean"], float)) / CHOSEN["cold_ref"], f, 1.0)
     c_dark = np.clip(1.0 - np.asarray(d["radiation_sum"], float) / CHOSEN["daily_dark_ref"], f, 1.0)
-    heat = _unit(_heating_proxy(d), 10.0)
-    co2 = _unit(np.nan_to_num(np.asarray(d["co2_dosing"], float)), 0.3)
-    lamp = _unit(_lamp_proxy(d), 3.0)
-    return -0.03 * (0.3 * heat * c_cold + 0.2 * co2 + 0.15 * lamp * c_dark)
+    heat = _unit(_heating_proxy(d), S1A_DAILY["heat_scale"])
+    co2 = _unit(np.nan_to_num(np.asarray(d["co2_dosing"], float)), S1A_DAILY["co2_scale"])
+    lamp = _unit(_lamp_proxy(d), S1A_DAILY["lamp_scale"])
+    return -S1A["actuation_weight"] * (S1A["actuation_heat"] * heat * c_cold
+                                       + S1A["actuation_co2"] * co2
+                                       + S1A["actuation_lamp"] * lamp * c_dark)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Component:
     """One named reward component: both sides and how Table S1a describes them."""
 
@@ -249,67 +356,105 @@ class Component:
 
 
 COMPONENTS: dict[str, Component] = {c.name: c for c in [
-    Component("temperature_comfort", "Temperature comfort", ts_temperature_comfort,
-              dy_temperature_comfort,
-              r"$0.1\max(0,1-|T-T_{sp}|/5)$", "T_sp is the crop's day or night setpoint under the "
-              "radiation day flag (> 50 W m-2)", "w=1; timestep reward units",
-              "mean of day and night terms 0.1 max(0, 1 − |T − T_sp|/5) with crop setpoints "
-              "(24/19 °C cucumber, 21.5/18.5 °C tomato)",
-              "Crop-specific day/night setpoints and a radiation-derived day flag.",
-              "Daily day/night temperature summaries compared with crop setpoints.",
-              "Thermal comfort."),
-    Component("temperature_direction", "Temperature direction", ts_temperature_direction,
-              dy_temperature_direction,
-              r"$T>T_{sp}+1.5$: $0.05u_{vent}-0.03u_{boil}$; $T<T_{sp}-1.5$: "
-              r"$0.05u_{boil}-0.03u_{vent}$; else 0", "outside the ±1.5 °C comfort band only",
-              "w=1; signed action score",
-              "±2 °C thresholds on the mean day/night deviation; heating proxy/10 and vent/100",
-              "Heating and ventilation receive opposite signs when temperature is outside a "
-              "comfort band.", "Daily heating and ventilation proxies scored under warmer/colder "
-              "deviations.", "Corrective heating/ventilation direction."),
-    Component("co2_direction", "CO2 direction", ts_co2_direction, dy_co2_direction,
-              r"$+0.05u_{CO2}$ if day, rad > 100, $u_{vent}<0.3$, CO2 < 800 ppm; "
-              r"$-0.03u_{CO2}$ at night or $u_{vent}\geq0.3$; else 0",
-              "day, radiation > 100 W m-2, low vent, CO2 below 800 ppm",
-              "w=1; normalized action score (0.05/0.03 chosen)",
-              "u_CO2 = min(dosage/0.3, 1), u_vent = vent/100; light day when the radiation sum "
-              "exceeds 3 (cucumber) or 5 (tomato) MJ m-2 d-1",
-              "CO2 dosing is rewarded under daylight, sufficient radiation, low ventilation, and "
-              "below-target CO2.", "Daily dosing and ventilation proxies evaluated under crop "
-              "light thresholds.", "Light-supported, low-vent enrichment."),
-    Component("humidity_vpd", "Humidity/VPD", ts_humidity_vpd, dy_humidity_vpd,
-              r"VPD in 0.5–1.2 kPa: +0.04; VPD < 0.5: $0.02(2u_{vent}-1)$; VPD > 1.5: "
-              r"$-0.02u_{vent}$; else 0", "VPD from T and RH (eq. 3)",
-              "w=1; signed VPD score (out-of-band magnitudes chosen)",
-              "VPD of daily mean T/RH: +0.04 in band; −0.04 × normalised deficit below 0.5 or "
-              "excess above 1.2 kPa",
-              "VPD comfort band and outside-band ventilation responses.",
-              "Daily mean temperature/RH converted to VPD and scored by deviation direction.",
-              "Humidity-stress diagnostic."),
-    Component("light", "Light", ts_light, dy_light,
-              r"day and rad < 100: $+0.02u_{lamp}$; night: $-0.02u_{lamp}$; else 0",
-              "day flag and 100 W m-2", "w=1; normalized lamp score",
-              "lamp proxy (kWh m-2 d-1, else lamp hours/8) / 3, +0.02× on low-radiation days",
-              "Lamp use is rewarded under low daylight radiation and discouraged at night.",
-              "Daily lamp proxy scored on low-radiation days.", "Lighting-use signal."),
-    Component("screen", "Screen", ts_screen, dy_screen,
-              r"day, rad > 400 and $T>T_{sp}+2$: $+0.02u_{ThScr}$; day, rad < 150: "
-              r"$-0.02u_{ThScr}$; night: $+0.02u_{ThScr}$",
-              "u_ThScr = 1 is the screen deployed (GreenLight convention; the preprint writes "
-              "1 − u_ThScr)", "w=1; magnitudes chosen",
-              "energy-screen % closed /100: hot bright day reward, dull day penalty, night "
-              "insulation reward (mean of day and night parts)",
-              "Day shade and night-insulation gates depend on radiation and temperature.",
-              "Thermal-screen percentage scored under high-radiation, low-radiation, and night "
-              "gates.", "Screen-rule behavior."),
-    Component("actuation_proxy", "Actuation proxy", ts_actuation_proxy, dy_actuation_proxy,
-              r"$-0.03(0.3u_{boil}c_{cold}+0.2u_{CO2}+0.15u_{lamp}c_{dark})$",
-              "c_cold = clip((T_sp − T_out)/15, 0.2, 1), c_dark = clip(1 − rad/300, 0.2, 1)",
-              "w=1 except the proxy-weight sweep; action proxy only",
-              "heating proxy/10, CO2 dosage/0.3, lamp proxy/3 with daily cold/dark factors",
-              "Weather-normalized action burden from heating, CO2, and lamp channels.",
-              "Daily heating, CO2, and lamp proxies combined with cold/dark factors.",
-              "Normalized control burden."),
+    Component(
+        name="temperature_comfort",
+        title="Temperature comfort",
+        timestep=ts_temperature_comfort,
+        daily=dy_temperature_comfort,
+        sim_score=r"$0.1\max(0,1-|T-T_{sp}|/5)$",
+        gate="T_sp is the crop's day or night setpoint under the "
+             "radiation day flag (> 50 W m-2)",
+        weight="w=1; timestep reward units",
+        agc_proxy="mean of day and night terms 0.1 max(0, 1 − |T − T_sp|/5) with crop setpoints "
+                  "(24/19 °C cucumber, 21.5/18.5 °C tomato)",
+        sim_gate_short="Crop-specific day/night setpoints and a radiation-derived day flag.",
+        agc_short="Daily day/night temperature summaries compared with crop setpoints.",
+        use="Thermal comfort."),
+    Component(
+        name="temperature_direction",
+        title="Temperature direction",
+        timestep=ts_temperature_direction,
+        daily=dy_temperature_direction,
+        sim_score=r"$T>T_{sp}+1.5$: $0.05u_{vent}-0.03u_{boil}$; $T<T_{sp}-1.5$: "
+                  r"$0.05u_{boil}-0.03u_{vent}$; else 0",
+        gate="outside the ±1.5 °C comfort band only",
+        weight="w=1; signed action score",
+        agc_proxy="±2 °C thresholds on the mean day/night deviation; heating proxy/10 and vent/100",
+        sim_gate_short="Heating and ventilation receive opposite signs when temperature is outside a "
+                       "comfort band.",
+        agc_short="Daily heating and ventilation proxies scored under warmer/colder "
+                  "deviations.",
+        use="Corrective heating/ventilation direction."),
+    Component(
+        name="co2_direction",
+        title="CO2 direction",
+        timestep=ts_co2_direction,
+        daily=dy_co2_direction,
+        sim_score=r"$+0.05u_{CO2}$ if day, rad > 100, $u_{vent}<0.3$, CO2 < 800 ppm; "
+                  r"$-0.03u_{CO2}$ at night or $u_{vent}\geq0.3$; else 0",
+        gate="day, radiation > 100 W m-2, low vent, CO2 below 800 ppm",
+        weight="w=1; normalized action score (0.05/0.03 chosen)",
+        agc_proxy="u_CO2 = min(dosage/0.3, 1), u_vent = vent/100; light day when the radiation sum "
+                  "exceeds 3 (cucumber) or 5 (tomato) MJ m-2 d-1",
+        sim_gate_short="CO2 dosing is rewarded under daylight, sufficient radiation, low ventilation, and "
+                       "below-target CO2.",
+        agc_short="Daily dosing and ventilation proxies evaluated under crop "
+                  "light thresholds.",
+        use="Light-supported, low-vent enrichment."),
+    Component(
+        name="humidity_vpd",
+        title="Humidity/VPD",
+        timestep=ts_humidity_vpd,
+        daily=dy_humidity_vpd,
+        sim_score=r"VPD in 0.5–1.2 kPa: +0.04; VPD < 0.5: $0.02(2u_{vent}-1)$; VPD > 1.5: "
+                  r"$-0.02u_{vent}$; else 0",
+        gate="VPD from T and RH (eq. 3)",
+        weight="w=1; signed VPD score (out-of-band magnitudes chosen)",
+        agc_proxy="VPD of daily mean T/RH: +0.04 in band; −0.04 × normalised deficit below 0.5 or "
+                  "excess above 1.2 kPa",
+        sim_gate_short="VPD comfort band and outside-band ventilation responses.",
+        agc_short="Daily mean temperature/RH converted to VPD and scored by deviation direction.",
+        use="Humidity-stress diagnostic."),
+    Component(
+        name="light",
+        title="Light",
+        timestep=ts_light,
+        daily=dy_light,
+        sim_score=r"day and rad < 100: $+0.02u_{lamp}$; night: $-0.02u_{lamp}$; else 0",
+        gate="day flag and 100 W m-2",
+        weight="w=1; normalized lamp score",
+        agc_proxy="lamp proxy (kWh m-2 d-1, else lamp hours/8) / 3, +0.02× on low-radiation days",
+        sim_gate_short="Lamp use is rewarded under low daylight radiation and discouraged at night.",
+        agc_short="Daily lamp proxy scored on low-radiation days.",
+        use="Lighting-use signal."),
+    Component(
+        name="screen",
+        title="Screen",
+        timestep=ts_screen,
+        daily=dy_screen,
+        sim_score=r"day, rad > 400 and $T>T_{sp}+2$: $+0.02u_{ThScr}$; day, rad < 150: "
+                  r"$-0.02u_{ThScr}$; night: $+0.02u_{ThScr}$",
+        gate="u_ThScr = 1 is the screen deployed (GreenLight convention; the preprint writes "
+             "1 − u_ThScr)",
+        weight="w=1; magnitudes chosen",
+        agc_proxy="energy-screen % closed /100: hot bright day reward, dull day penalty, night "
+                  "insulation reward (mean of day and night parts)",
+        sim_gate_short="Day shade and night-insulation gates depend on radiation and temperature.",
+        agc_short="Thermal-screen percentage scored under high-radiation, low-radiation, and night "
+                  "gates.",
+        use="Screen-rule behavior."),
+    Component(
+        name="actuation_proxy",
+        title="Actuation proxy",
+        timestep=ts_actuation_proxy,
+        daily=dy_actuation_proxy,
+        sim_score=r"$-0.03(0.3u_{boil}c_{cold}+0.2u_{CO2}+0.15u_{lamp}c_{dark})$",
+        gate="c_cold = clip((T_sp − T_out)/15, 0.2, 1), c_dark = clip(1 − rad/300, 0.2, 1)",
+        weight="w=1 except the proxy-weight sweep; action proxy only",
+        agc_proxy="heating proxy/10, CO2 dosage/0.3, lamp proxy/3 with daily cold/dark factors",
+        sim_gate_short="Weather-normalized action burden from heating, CO2, and lamp channels.",
+        agc_short="Daily heating, CO2, and lamp proxies combined with cold/dark factors.",
+        use="Normalized control burden."),
 ]}
 NAMES = tuple(COMPONENTS)
 
@@ -337,50 +482,9 @@ def _inputs(state: Mapping, weather: Mapping, action: Mapping) -> dict:
 
 
 def _scalar_scores(x: Mapping, crop: str) -> dict[str, float]:
-    """All seven timestep scores of one step in plain floats (the hot path of the reward
-    wrapper); the vectorised functions above are its twin, and the tests hold them equal."""
-    t, rh, co2_air = float(x["t_air"]), float(x["rh_air"]), float(x["co2_air"])
-    rad, t_out = float(x["radiation"]), float(x["t_out"])
-    boil, co2, thscr, vent, lamp = (float(x[k]) for k in ("boil", "co2", "thscr", "vent", "lamp"))
-    day_sp, night_sp = SETPOINTS[crop]
-    day = rad > DAY_RADIATION
-    sp = day_sp if day else night_sp
-    v = physics.VPD_A_KPA * math.exp(physics.VPD_B * t / (t + physics.VPD_C)) * (1.0 - rh / 100.0)
-    f = CHOSEN["weather_floor"]
-    if t > sp + 1.5:
-        direction = 0.05 * vent - 0.03 * boil
-    elif t < sp - 1.5:
-        direction = 0.05 * boil - 0.03 * vent
-    else:
-        direction = 0.0
-    if day and rad > 100.0 and vent < 0.3 and co2_air < 800.0:
-        co2_dir = CHOSEN["co2_reward"] * co2
-    elif not day or vent >= 0.3:
-        co2_dir = -CHOSEN["co2_penalty"] * co2
-    else:
-        co2_dir = 0.0
-    if 0.5 <= v <= 1.2:
-        hum = 0.04
-    elif v < 0.5:
-        hum = CHOSEN["vpd_low_vent"] * (2.0 * vent - 1.0)
-    elif v > 1.5:
-        hum = -CHOSEN["vpd_high_vent"] * vent
-    else:
-        hum = 0.0
-    light = 0.02 * lamp if (day and rad < 100.0) else (-0.02 * lamp if not day else 0.0)
-    c = CHOSEN["screen"]
-    if day and rad > 400.0 and t > sp + 2.0:
-        screen = c * thscr
-    elif day and rad < 150.0:
-        screen = -c * thscr
-    else:
-        screen = 0.0 if day else c * thscr
-    c_cold = min(1.0, max(f, (sp - t_out) / CHOSEN["cold_ref"]))
-    c_dark = min(1.0, max(f, 1.0 - rad / CHOSEN["dark_ref"]))
-    return {"temperature_comfort": 0.1 * max(0.0, 1.0 - abs(t - sp) / 5.0),
-            "temperature_direction": direction, "co2_direction": co2_dir, "humidity_vpd": hum,
-            "light": light, "screen": screen,
-            "actuation_proxy": -0.03 * (0.3 * boil * c_cold + 0.2 * co2 + 0.15 * lamp * c_dark)}
+    """All seven timestep scores of one step in plain floats (the reward wrapper's hot path):
+    the same formulas as the vectorised path, on :data:`FLOATS`."""
+    return {name: c.timestep(x, crop, FLOATS) for name, c in COMPONENTS.items()}
 
 
 def score_timestep(state: Mapping, weather: Mapping, action: Mapping, crop: str) -> dict[str, float]:
