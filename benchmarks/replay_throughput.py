@@ -100,12 +100,14 @@ def evaluations_per_step(ctx) -> dict:
     return out
 
 
-def accuracy(store) -> tuple[dict, dict, int]:
-    """Max |fast − reference| per channel over every listed replay context."""
-    worst, where, failed = dict.fromkeys(TOLERANCE, 0.0), {}, 0
+def accuracy(store) -> tuple[dict, dict, int, int]:
+    """Max |fast − reference| per channel over every listed replay context, the number of
+    contexts where either path failed and where the fast path fell back to the reference."""
+    worst, where, failed, fallbacks = dict.fromkeys(TOLERANCE, 0.0), {}, 0, 0
     for cid in contract.list_contexts(store)["id"]:
         ctx = contract.load_context(store, cid)
         ref, fast = R.replay(ctx, method="cvodes"), R.replay(ctx)
+        fallbacks += bool(fast.meta.get("fast_path_failure"))
         if not (ref.ok and fast.ok):
             failed += 1
             continue
@@ -113,7 +115,7 @@ def accuracy(store) -> tuple[dict, dict, int]:
             v = float(np.max(np.abs(fast.states[c].to_numpy() - ref.states[c].to_numpy())))
             if v >= worst[c]:
                 worst[c], where[c] = v, cid
-    return worst, where, failed
+    return worst, where, failed, fallbacks
 
 
 def main() -> None:
@@ -157,11 +159,12 @@ def main() -> None:
               f"{e['jac_us']:.2f} µs = {e['rhs'] * e['rhs_us'] + e['jac'] * e['jac_us']:.0f} µs "
               "in the model")
     if not a.skip_accuracy:
-        worst, where, failed = accuracy(store)
+        worst, where, failed, fallbacks = accuracy(store)
         for c, tol in TOLERANCE.items():
             print(f"fast vs reference, max over every context, {c}: {worst[c]:.4f} "
                   f"(tolerance {tol}; worst {where.get(c, '-')})")
-        print(f"contexts where either path failed: {failed}")
+        print(f"contexts where either path failed: {failed}; fast path fell back to the "
+              f"reference: {fallbacks}")
         assert all(worst[c] <= tol for c, tol in TOLERANCE.items()), "fast path outside tolerance"
     print(f"env.step loop: {loop_rate:.2f} windows/s (1 process)")
     print(f"reference replay (cvodes): {ref_rate:.2f} windows/s (1 process)")

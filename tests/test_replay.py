@@ -194,3 +194,9 @@ def test_boiler_mode_says_when_no_heating_is_logged():
     rows = input_tracking(_ctx(hours=3, t_pipe=np.nan, t_heat_sp=np.nan), res)
     assert [r["input"] for r in rows][0] == "heating" and "stays off" in rows[0]["note"]
     assert all(r["input"] != "t_pipe" for r in rows)
+
+
+def test_fast_path_is_identical_run_to_run():
+    ctx = _ctx(hours=12, co2_dos=np.nan, co2_sp=800.0)
+    a, b = R.replay(ctx, {"hAir": 4.0}), R.replay(ctx, {"hAir": 4.0})
+    pd.testing.assert_frame_equal(a.states, b.states, check_exact=True)
