@@ -100,7 +100,7 @@ def code_hash() -> str:
     from glaudit.provenance import source_fingerprint
 
     gap = sorted(f"gap/{p.name}" for p in (paths.ROOT / "src" / "glaudit" / "gap").glob("*.py"))
-    return source_fingerprint(("replay.py", "integrate.py", "physics.py", *gap))
+    return source_fingerprint(("replay.py", "integrate.py", "physics.py", "greenlight.py", *gap))
 
 
 def cases(split: str) -> list[Case]:

@@ -46,11 +46,12 @@ FOREST = {"n_estimators": 50, "min_samples_leaf": 5, "max_features": 0.5}
 
 
 def _greenlight_defaults() -> dict[str, float]:
+    from glaudit import greenlight as GL
     from glaudit.replay import default_parameters
 
     p = default_parameters()
-    return {"etaGlobPar": p[6], "parJtoUmolSun": p[140], "thetaLampMax": p[172],
-            "etaLampPar": p[174], "zetaLampPar": p[187]}
+    return {name: p[GL.BY_NAME[name]] for name in
+            ("etaGlobPar", "parJtoUmolSun", "thetaLampMax", "etaLampPar", "zetaLampPar")}
 
 
 def par_total(radiation, lamp):

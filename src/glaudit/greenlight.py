@@ -2,8 +2,9 @@
 vector, name, role, unit, and, for the twelve of the calibration search
 (``tab:calibration_params``), the search bounds and whether they are searched in log space.
 
-``glaudit.replay`` (name maps), ``glaudit.calibrate`` (bounds, roles, units) and the gap effects
-(``glaudit.gap.effects``, by name) read this table; nothing else states these facts.
+``glaudit.replay`` (name maps), ``glaudit.calibrate`` (bounds, roles, units), the gap effects
+(``glaudit.gap.effects``, by name) and ``glaudit.fidelity`` (PAR coefficients, by name) read this
+table; nothing else states these facts.
 """
 from __future__ import annotations
 
@@ -44,5 +45,12 @@ TABLE: dict[int, Parameter] = {p.index: p for p in [
     Parameter(107, "lPipe", "heating-pipe length per floor area", "m m-2"),
     Parameter(129, "j25LeafMax", "maximum electron transport rate at 25 °C", "umol m-2 s-1"),
     Parameter(186, "etaLampCool", "share of lamp power removed by lamp cooling", "-"),
+    # read by the rule-fidelity features (PAR at the canopy from sun and lamps)
+    Parameter(6, "etaGlobPar", "ratio of PAR in global radiation", "-"),
+    Parameter(140, "parJtoUmolSun", "sunlight PAR energy to photon flux", "umol J-1"),
+    Parameter(174, "etaLampPar", "PAR efficiency of the lamps", "-"),
+    Parameter(187, "zetaLampPar", "lamp PAR energy to photon flux", "umol J-1"),
 ]}
 SEARCHED = {i: p for i, p in TABLE.items() if p.searched}
+#: Parameter name → index in gl-gym's parameter vector.
+BY_NAME = {p.name: i for i, p in TABLE.items()}

@@ -52,9 +52,9 @@ HEAT_SP_GAIN = 0.5   # uBoil per °C of air below the heating setpoint (no pipe 
 CO2_BAND = 100.0     # ppm below the logged CO2 setpoint at which the proxy valve is fully open
 #: The calibration search's parameters, index -> name (one table: ``glaudit.greenlight``).
 PARAMETERS = {i: p.name for i, p in GL.SEARCHED.items()}
-#: Further GreenLight parameters that named gap effects (``glaudit.gap.effects``) change.
-EFFECT_PARAMETERS = {i: p.name for i, p in GL.TABLE.items() if not p.searched}
-BY_NAME = {v: k for k, v in {**PARAMETERS, **EFFECT_PARAMETERS}.items()}
+#: Every named GreenLight parameter (the searched ones, those the gap effects change, and those
+#: read elsewhere), name → index.
+BY_NAME = GL.BY_NAME
 
 
 @lru_cache(maxsize=1)
