@@ -203,3 +203,15 @@ def test_the_preprint_gate_needs_improvement_on_most_contexts_and_the_guard():
     assert not gates.preprint_gate(res([0.1, -0.2, -0.1], [0.0, 0.0, 0.0])).passed  # 1/3 improve
     g = gates.preprint_gate(res([0.1, 0.2, 0.3], [0.0, 1.2, 0.0]))  # guard fails on one
     assert not g.passed and not g.guard_passed and "guard fails" in g.reason
+
+
+def test_failures_counts_cut_seasons_and_nonfinite_rows():
+    from glaudit import fidelity as F
+
+    health = {("scalar", 1): {"rows": 300, "nonfinite_rows": 0},
+              ("scalar", 2): {"rows": 190, "nonfinite_rows": 3},   # one season of 100 cut short
+              ("component", 1): {"rows": 300, "nonfinite_rows": 0}}
+    planned = dict.fromkeys(health, 300)
+    season = dict.fromkeys(health, 100)
+    assert F.failures(health, planned, season, "scalar") == 1 + 3
+    assert F.failures(health, planned, season, "component") == 0

@@ -188,6 +188,17 @@ def trace_health(trace: pd.DataFrame) -> dict:
             "nonfinite_rows": int((~finite).sum())}
 
 
+def failures(health: dict, planned_rows: dict, season_rows: dict, config: str) -> int:
+    """Terminated seasons plus non-finite rows over the runs of ``config`` (S10's last row).
+
+    ``health``, ``planned_rows`` and ``season_rows`` are keyed by run key ``(config, seed)``:
+    :func:`trace_health` of the run's trace, the rows its evaluation should have recorded, and
+    the rows of one season. A season cut short by a termination leaves
+    (planned − recorded) // season rows missing."""
+    return int(sum((planned_rows[k] - h["rows"]) // max(season_rows[k], 1) + h["nonfinite_rows"]
+                   for k, h in health.items() if k[0] == config))
+
+
 def summarise(fits: pd.DataFrame, configs: tuple[str, str] = ("component", "scalar")
               ) -> pd.DataFrame:
     """Per channel: mean R² (and seed sd) of each configuration, the most frequent top feature,
