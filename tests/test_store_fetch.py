@@ -171,3 +171,14 @@ def test_fetch_with_source_verifies_in_place_and_copies_nothing(mirror, tmp_path
     assert store.root == mirror.resolve() and store.origin == "mirror"
     assert all(s.status == "ok" for s in statuses)
     assert not (tmp_path / "cache").exists()
+
+
+def test_download_layer_does_not_import_the_store():
+    """data.store → data.download and data.fetch → data.store: no import cycle."""
+    import subprocess
+    import sys
+
+    code = ("import sys, glaudit.data.download; "
+            "assert 'glaudit.data.store' not in sys.modules, 'download imports the store'; "
+            "import glaudit.data.store, glaudit.data.fetch")
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -1,113 +1,17 @@
-"""Download raw AGC files from the official records with pooch (checksummed, cached).
-
-AGC2 comes from its official 7z archive on 4TU/figshare (MD5-checked, extracted with py7zr);
-every other file from the public repository blob the mirror was copied from, pinned by commit
-and checked against the registry's sha256. A download that is interrupted or whose bytes do not
-match leaves nothing behind that could pass verification (pooch writes to a temporary file
-and moves it in place only after the hash matched).
+"""Obtain and verify the raw AGC files of a store: verify a mirror in place, or download into
+the cache from the official records (:mod:`glaudit.data.download` does one file or archive).
 """
 from __future__ import annotations
 
 import logging
-import tempfile
 from pathlib import Path
 
-import pooch
-
-from glaudit.data.registry import RECORDS, RawFile, files_of, verify
-from glaudit.data.store import DataStore, FileStatus, atomic_copy, open_store
-from glaudit.errors import ChecksumError, DataError, MissingFileError
+from glaudit.data.download import extract_archive, fetch_archive, fetch_file
+from glaudit.data.registry import RECORDS, files_of
+from glaudit.data.store import DataStore, FileStatus, open_store
+from glaudit.errors import DataError
 
 log = logging.getLogger(__name__)
-
-
-def _retrieve(url: str, known_hash: str | None, target: Path, progress: bool) -> Path:
-    target.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        out = pooch.retrieve(url, known_hash=known_hash, fname=target.name, path=target.parent,
-                             progressbar=progress)
-    except ValueError as exc:  # pooch's hash mismatch
-        raise ChecksumError(url, f"downloaded bytes rejected: {exc}") from exc
-    except Exception as exc:  # network errors, interrupted transfers, HTTP errors
-        raise MissingFileError(url, f"download failed ({type(exc).__name__}: {exc})") from exc
-    return Path(out)
-
-
-def fetch_file(entry: RawFile, cache_root: Path, *, base_url: str | None = None,
-               progress: bool = False) -> Path:
-    """Download one registered file into ``cache_root/<path>`` and verify it.
-
-    ``base_url`` replaces the official location with ``<base_url>/<path>`` (a mirror served
-    over HTTP, as in the tests).
-    """
-    url = f"{base_url.rstrip('/')}/{entry.path}" if base_url else entry.url
-    if url is None:
-        raise MissingFileError(entry.path, "no public per-file location is known; fetch the "
-                                           "record's archive or use a mirror (--source DIR)")
-    known = f"sha256:{entry.sha256}" if entry.sha256 else None
-    target = Path(cache_root) / entry.path
-    out = _retrieve(url, known, target, progress)
-    try:
-        verify(out, entry)  # size and git-blob checks pooch cannot do
-    except ChecksumError:
-        out.unlink(missing_ok=True)
-        raise
-    return out
-
-
-def fetch_archive(dataset: str, cache_root: Path, *, url: str | None = None,
-                  progress: bool = True) -> list[Path]:
-    """Download a record's official archive (AGC2 7z), extract and verify its registered files."""
-    rec = RECORDS[dataset]
-    url = url or rec.archive_url
-    if not url:
-        raise MissingFileError(rec.archive or dataset, "no download URL is known for this "
-                                                       "record's archive")
-    known = f"md5:{rec.archive_md5}" if rec.archive_md5 else (
-        f"sha256:{rec.archive_sha256}" if rec.archive_sha256 else None)
-    archive = _retrieve(url, known, Path(cache_root) / "archives" / rec.archive, progress)
-    return extract_archive(archive, dataset, cache_root)
-
-
-def extract_archive(archive: Path, dataset: str, cache_root: Path) -> list[Path]:
-    """Move each registered file found in a 7z/zip archive into the cache, verified."""
-    out, absent = [], []
-    Path(cache_root).mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=cache_root) as tmp:
-        if archive.suffix == ".7z":
-            import py7zr
-
-            with py7zr.SevenZipFile(archive) as z:
-                names = z.getnames()
-                z.extractall(path=tmp)
-        else:
-            import zipfile
-
-            with zipfile.ZipFile(archive) as z:
-                names = z.namelist()
-                z.extractall(tmp)
-        norm = {n.replace("\\", "/"): n for n in names}
-        for entry in files_of(dataset):
-            member = entry.archive_member
-            if member is None:
-                continue
-            hits = [n for n in norm if n == member or n.endswith("/" + member)]
-            if not hits:
-                if not entry.optional:
-                    absent.append(member)
-                continue
-            src = Path(tmp) / norm[hits[0]]
-            try:
-                verify(src, entry)
-            except ChecksumError as exc:
-                raise ChecksumError(archive, f"archive member {member}: {exc.problem}") from exc
-            dst = Path(cache_root) / entry.path
-            atomic_copy(src, dst)
-            out.append(dst)
-    if absent:
-        log.warning("%s lacks %d registered file(s): %s", archive.name, len(absent),
-                    ", ".join(absent))
-    return out
 
 
 def fetch(source: str | Path | None = None, *, datasets: list[str] | None = None,
@@ -141,3 +45,6 @@ def fetch(source: str | Path | None = None, *, datasets: list[str] | None = None
                 except DataError as exc:
                     log.log(logging.INFO if entry.optional else logging.WARNING, "%s", exc)
     return store, store.check(datasets)
+
+
+__all__ = ["fetch", "fetch_file", "fetch_archive", "extract_archive"]

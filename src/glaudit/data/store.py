@@ -7,12 +7,11 @@ the user cache folder). Either way a file is handed out only after its bytes mat
 from __future__ import annotations
 
 import os
-import shutil
-import tempfile
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
+from glaudit.data.download import fetch_file
 from glaudit.data.registry import RECORDS, RawFile, files_of, raw_file, raw_files, verify
 from glaudit.errors import ChecksumError, DataError, MissingFileError
 
@@ -59,8 +58,6 @@ class DataStore:
         target = self.root / rel
         if not target.is_file():
             if self.origin == "cache":
-                from glaudit.data.fetch import fetch_file
-
                 fetch_file(entry, self.root, base_url=self.base_url)
             else:
                 raise MissingFileError(target, f"registered AGC file {rel} is missing from "
@@ -125,13 +122,6 @@ def open_store(source: str | Path | None = None, *, cache: str | Path | None = N
     root = Path(cache) if cache else cache_dir()
     root.mkdir(parents=True, exist_ok=True)
     return DataStore(root, "cache", base_url=base_url)
-
-
-def atomic_copy(src: Path, dst: Path) -> None:
-    """Copy ``src`` to ``dst`` through a temporary file in the destination folder."""
-    from glaudit.safeio import atomic_copy as copy
-
-    copy(src, dst)
 
 
 __all__ = ["DataStore", "FileStatus", "open_store", "summarize", "MIRROR_ENV", "DataError"]
