@@ -63,19 +63,19 @@ def cmd_validate(a) -> int:
 
 
 def cmd_contexts(a) -> int:
-    from glaudit.data.contract import WindowSpec, list_contexts
+    from glaudit.data import listing
+    from glaudit.data.contract import SOURCES, WindowSpec
     from glaudit.data.store import open_store
-
-    from glaudit.data.contract import all_windows
     from glaudit.errors import ConfigError
 
     if a.max_windows < 1:
         raise ConfigError(f"--max-windows {a.max_windows}: must be at least 1")
+    unknown = [s for s in a.sources or [] if s not in SOURCES]
+    if unknown:
+        raise ConfigError(f"unknown source(s) {unknown}; known: {', '.join(SOURCES)}")
     store = open_store(a.source)
-    if a.all:
-        df = all_windows(store, a.sources)
-    else:
-        df = list_contexts(store, a.sources, WindowSpec(max_windows=a.max_windows))
+    spec = WindowSpec() if a.all else WindowSpec(max_windows=a.max_windows)
+    df = listing.contexts(store, a.sources, spec, every=a.all, refresh=a.refresh)
     for o in df.attrs.get("omitted", []):
         print(f"warning: team {o['source']}/{o['team']} left out: required raw file "
               f"{o['file']} is missing (run `glaudit data check`)", file=sys.stderr)
@@ -282,6 +282,9 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--max-windows", type=int, default=1, help="windows per team and policy")
     x.add_argument("--all", action="store_true", help="every qualifying candidate window "
                    "(daily stride, overlapping), not only the selected ones")
+    x.add_argument("--refresh", action="store_true", help="rebuild the listing from the raw "
+                   "files instead of the cache (it is rebuilt anyway when a file or the code "
+                   "changes)")
     x.set_defaults(func=cmd_contexts)
 
     ef = sub.add_parser("effects", help="the registry of named unmodelled effects")
