@@ -28,13 +28,21 @@ from glaudit.data.store import open_store
 TOLERANCE = {"t_air": 0.05, "rh_air": 0.5, "co2_air": 5.0}  # °C, pp, ppm (max over a window)
 
 
+def step_loop_inputs(ctx, overrides=None) -> tuple:
+    """Parameters, weather matrix, pipe target (°C) and the five logged controls of a replay
+    driven step by step outside CasADi's ``mapaccum`` (pipe-tracking contexts)."""
+    p = R.parameter_vector(overrides)
+    d = R.weather_matrix(ctx)
+    u = R.control_inputs(ctx, p)
+    return (p, d, u["t_pipe_target"].ffill().bfill().to_numpy(),
+            u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy())
+
+
 def env_step_replay(ctx, overrides) -> np.ndarray:
     """The same replay through gl-gym's env.step (dt = 300 s, absolute controls)."""
     from glaudit.sim import make_env
 
-    p = R.parameter_vector(overrides)
-    d = R.weather_matrix(ctx)
-    u = R.control_inputs(ctx, p)
+    p, d, target, rest = step_loop_inputs(ctx, overrides)
     env = make_env(start_day=1, season_days=1, dt=R.STEP_S)
     env.reset(seed=0)
     e = env.unwrapped
@@ -42,8 +50,6 @@ def env_step_replay(ctx, overrides) -> np.ndarray:
     e.p = p
     e.x = R.initial_state(ctx, d[0])
     e.N = len(d) + 1
-    target = u["t_pipe_target"].ffill().bfill().to_numpy()
-    rest = u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy()
     t_air = []
     for k in range(len(d)):
         boil = min(1.0, max(0.0, R.PIPE_GAIN * (target[k] - e.x[9])))
@@ -77,11 +83,7 @@ def evaluations_per_step(ctx) -> dict:
 
     from glaudit import integrate
 
-    p = R.parameter_vector()
-    d = R.weather_matrix(ctx)
-    u = R.control_inputs(ctx, p)
-    target = u["t_pipe_target"].ffill().bfill().to_numpy()
-    rest = u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy()
+    p, d, target, rest = step_loop_inputs(ctx)
     out = {}
     for name, F in (("cvodes", define_model(28, 6, 10, 208, R.STEP_S)),
                     ("compiled", integrate.cvodes(R.STEP_S))):

@@ -70,11 +70,6 @@ def _crop(crop: str) -> str:
 vpd_kpa = physics.vpd_kpa  # preprint eq. 3, defined once in glaudit.physics
 
 
-def setpoint(radiation, crop: str):
-    """Temperature setpoint (°C) under the radiation-derived day flag (arrays)."""
-    return _sp({"radiation": radiation}, crop, ARRAYS)[1]
-
-
 #: Table S1a's own numbers (the chosen ones are in :data:`CHOSEN`), each named once.
 S1A = {
     "comfort_weight": 0.1,          # temperature comfort 0.1 max(0, 1 − |T − T_sp| / 5)

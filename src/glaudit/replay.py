@@ -188,8 +188,7 @@ def _step_function(method: str = DEFAULT_METHOD, dt: float = STEP_S):
     rule and the CO2 proxy inside, integrated by ``method`` (see :data:`METHODS`)."""
     import casadi as ca
 
-    if method not in METHODS:
-        raise ConfigError(f"unknown replay method {method!r}; known: {', '.join(METHODS)}")
+    _check_method(method)
     x = ca.SX.sym("x", 28)
     uo = ca.SX.sym("uo", 5)      # co2, thscr, vent, lamp, blscr
     tg = ca.SX.sym("tg", 5)      # pipe target, heat-setpoint target, use_pipe, CO2 sp, use_sp
@@ -409,13 +408,7 @@ def replay(ctx: Context, overrides: Mapping | None = None,
     the parameter ``overrides`` (see :class:`Scenario`). ``method`` is one of :data:`METHODS`
     (default :data:`DEFAULT_METHOD`); when the fast path fails the window is integrated again
     with CVODES and ``meta["fast_path_failure"]`` says why."""
-    method = _check_method(method)
-    scenario = scenario or Scenario()
-    inp = _prepare(ctx, overrides, scenario)
-    if isinstance(inp, str):
-        return ReplayResult(ctx.id, False, inp)
-    out, fallback = _with_fallback(inp, _integrate(inp, method), method)
-    return _result(ctx, inp, out, method, fallback, scenario)
+    return replay_many(ctx, [overrides], [scenario], method)[0]
 
 
 def replay_many(ctx: Context, overrides: list[Mapping | None],
@@ -431,16 +424,16 @@ def replay_many(ctx: Context, overrides: list[Mapping | None],
         raise ConfigError(f"{len(overrides)} parameter vectors but {len(scenarios)} scenarios")
     shared: dict = {}
     prepared = [_prepare(ctx, o, s, shared) for o, s in zip(overrides, scenarios)]
-    results: list[ReplayResult | None] = [None] * len(prepared)
     ready = [k for k, inp in enumerate(prepared) if not isinstance(inp, str)]
-    for k, inp in enumerate(prepared):
-        if isinstance(inp, str):
-            results[k] = ReplayResult(ctx.id, False, inp)
-    if ready:
-        outs = _integrate_many([prepared[k] for k in ready], method, threads)
-        for k, out in zip(ready, outs):
-            out, fallback = _with_fallback(prepared[k], out, method)
-            results[k] = _result(ctx, prepared[k], out, method, fallback, scenarios[k])
+    outs = dict(zip(ready, _integrate_many([prepared[k] for k in ready], method, threads)
+                    if ready else []))
+    results = []
+    for k, (inp, scenario) in enumerate(zip(prepared, scenarios)):
+        if k not in outs:  # the inputs could not be prepared: the reason is the string
+            results.append(ReplayResult(ctx.id, False, inp))
+            continue
+        out, fallback = _with_fallback(inp, outs[k], method)
+        results.append(_result(ctx, inp, out, method, fallback, scenario))
     return results
 
 
