@@ -30,7 +30,7 @@ TOLERANCE = {"t_air": 0.05, "rh_air": 0.5, "co2_air": 5.0}  # °C, pp, ppm (max 
 
 def step_loop_inputs(ctx, overrides=None) -> tuple:
     """Parameters, weather matrix, pipe target (°C) and the five logged controls of a replay
-    driven step by step outside CasADi's ``mapaccum`` (pipe-tracking contexts)."""
+    driven step by step outside CasADi's ``mapaccum`` (contexts with a logged pipe temperature)."""
     p = R.parameter_vector(overrides)
     d = R.weather_matrix(ctx)
     u = R.control_inputs(ctx, p)
@@ -51,9 +51,11 @@ def env_step_replay(ctx, overrides) -> np.ndarray:
     e.x = R.initial_state(ctx, d[0])
     e.N = len(d) + 1
     t_air = []
-    for k in range(len(d)):
-        boil = min(1.0, max(0.0, R.PIPE_GAIN * (target[k] - e.x[9])))
-        env.step(np.r_[boil, rest[k]].astype(np.float64))
+    start = R.pipe_boiler_function()
+    for k in range(len(d)):  # the replay's pipe prescription (glaudit.replay.pipe_boiler)
+        x0, boil = start(e.x, rest[k], target[k], d[k], p)
+        e.x = np.asarray(x0).ravel()
+        env.step(np.r_[float(boil), rest[k]].astype(np.float64))
         t_air.append(e.x[2])
     return np.asarray(t_air)
 
@@ -88,10 +90,11 @@ def evaluations_per_step(ctx) -> dict:
     for name, F in (("cvodes", define_model(28, 6, 10, 208, R.STEP_S)),
                     ("compiled", integrate.cvodes(R.STEP_S))):
         x = R.initial_state(ctx, d[0])
+        start = R.pipe_boiler_function()
         tot = dict.fromkeys(("nsteps", "nfevals", "n_call_jacF", "t_wall_daeF", "t_wall_jacF"), 0.0)
         for k in range(len(d)):
-            boil = min(1.0, max(0.0, R.PIPE_GAIN * (target[k] - x[9])))
-            x = np.asarray(F(x0=x, u=np.r_[boil, rest[k]], p=np.r_[d[k], p])["xf"]).ravel()
+            x0, boil = start(x, rest[k], target[k], d[k], p)
+            x = np.asarray(F(x0=x0, u=np.r_[float(boil), rest[k]], p=np.r_[d[k], p])["xf"]).ravel()
             for key in tot:
                 tot[key] += F.stats()[key]
         n = len(d)

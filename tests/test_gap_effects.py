@@ -2,6 +2,8 @@
 on the AGC2 Reference December window (heating, lamps, logged CO2 dosing, screens)."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -115,10 +117,16 @@ def test_pipe_coupling_warms_the_air_for_the_same_pipe(ctx, base):
     assert p[124] == pytest.approx(np.pi * 3.0 * p[105])
 
 
-def test_heating_capacity_limits_heating(ctx, base):
+def test_heating_capacity_limits_setpoint_heating_and_is_inert_under_a_logged_pipe(ctx, base):
+    """Boiler capacity matters only where heating follows a logged setpoint; where the pipe
+    temperature is logged it is prescribed, so capacity cannot change the replay."""
     res = run(ctx, heating_capacity=25.0)
-    assert res.hourly["t_pipe"].mean() < base.hourly["t_pipe"].mean() - 1
-    assert res.hourly["t_air"].mean() < base.hourly["t_air"].mean() - 0.3
+    np.testing.assert_allclose(res.hourly["t_air"], base.hourly["t_air"], atol=1e-3)
+    sp = dataclasses.replace(ctx, actions=ctx.actions.assign(t_pipe=np.nan, t_heat_sp=22.0))
+    full, small = R.replay(sp), run(sp, heating_capacity=25.0)
+    assert full.meta["boiler_mode"] == "heating setpoint"
+    assert small.hourly["t_pipe"].mean() < full.hourly["t_pipe"].mean() - 1
+    assert small.hourly["t_air"].mean() < full.hourly["t_air"].mean() - 0.3
 
 
 def test_co2_injection_scales_the_delivered_dose(ctx, base):

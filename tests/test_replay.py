@@ -77,10 +77,12 @@ def test_replay_matches_a_plain_step_loop():
     u = R.control_inputs(ctx, p)
     x = R.initial_state(ctx, d[0])
     F = define_model(nx=28, nu=6, nd=10, n_params=208, dt=R.STEP_S)
+    start = R.pipe_boiler_function()
     for k in range(len(d)):
-        boil = min(1.0, max(0.0, R.PIPE_GAIN * (45.0 - x[9])))
-        uk = np.r_[boil, u.iloc[k][["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy(float)]
-        x = F(x0=ca.DM(x), u=ca.DM(uk), p=ca.DM(np.r_[d[k], p]))["xf"].full().ravel()
+        rest = u.iloc[k][["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy(float)
+        x0, boil = start(x, rest, 45.0, d[k], p)
+        uk = np.r_[float(boil), rest]
+        x = F(x0=x0, u=ca.DM(uk), p=ca.DM(np.r_[d[k], p]))["xf"].full().ravel()
     assert res.states["t_air"].iloc[-1] == pytest.approx(x[2], abs=1e-6)
     assert res.states["t_pipe"].iloc[-1] == pytest.approx(x[9], abs=1e-6)
 
@@ -104,9 +106,9 @@ def test_failing_candidate_is_recorded_not_raised():
 def test_real_context_replays(store):
     ctx = contract.load_context(store, "agc2/Reference/d001/impute")
     res = R.replay(ctx)
-    assert res.ok and len(res.states) == 72 * 12 and res.meta["boiler_mode"] == "pipe tracking"
+    assert res.ok and len(res.states) == 72 * 12 and res.meta["boiler_mode"] == "pipe prescribed"
     j = R.objective(res, ctx)
-    assert 0 < j["rmse_t"] < 10 and 0 < j["rmse_pipe"] < 30
+    assert 0 < j["rmse_t"] < 10 and 0 < j["rmse_pipe"] < 1.0  # the logged pipe is prescribed
 
 
 def test_co2_unit_conversions_match_gl_gym_and_invert():
@@ -184,7 +186,7 @@ def test_fast_path_failure_falls_back_to_the_reference(monkeypatch):
 
 
 def test_boiler_mode_says_when_no_heating_is_logged():
-    assert R.replay(_ctx(hours=3)).meta["boiler_mode"] == "pipe tracking"
+    assert R.replay(_ctx(hours=3)).meta["boiler_mode"] == "pipe prescribed"
     assert R.replay(_ctx(hours=3, t_pipe=np.nan)).meta["boiler_mode"] == "heating setpoint"
     res = R.replay(_ctx(hours=3, t_pipe=np.nan, t_heat_sp=np.nan))
     assert res.ok and res.meta["boiler_mode"].startswith("off")
@@ -200,3 +202,27 @@ def test_fast_path_is_identical_run_to_run():
     ctx = _ctx(hours=12, co2_dos=np.nan, co2_sp=800.0)
     a, b = R.replay(ctx, {"hAir": 4.0}), R.replay(ctx, {"hAir": 4.0})
     pd.testing.assert_frame_equal(a.states, b.states, check_exact=True)
+
+
+def test_logged_pipe_temperature_is_prescribed():
+    """Where a pipe temperature is logged, the replay reproduces it (held over each hour) and
+    heats the air through it: a hotter logged pipe warms the air, the boiler's capacity does
+    not matter, and the replayed pipe's own error is small (the inputs-first contract)."""
+    pipe = np.r_[np.full(4, 40.0), np.full(4, 70.0), np.full(4, 19.0)]
+    ctx = _ctx(hours=12)
+    ctx.actions["t_pipe"] = pipe
+    res = R.replay(ctx)
+    assert res.ok and res.meta["boiler_mode"] == "pipe prescribed"
+    h = res.hourly
+    # hourly means of end-of-step states: an hour's first value is still the previous hour's
+    assert (np.abs(h["t_pipe"] - pipe).iloc[1:] <= np.abs(np.diff(pipe)) / 12 + 0.05).all()
+    assert h["t_air"].iloc[6:8].mean() > h["t_air"].iloc[2:4].mean() + 1.0
+    small = R.replay(ctx, {"pBoil": R.default_parameters()[108] / 5})  # same pipe, same air
+    assert np.allclose(small.hourly["t_air"], h["t_air"], atol=1e-3)
+
+
+def test_heating_setpoint_rule_is_used_only_without_a_pipe():
+    cold = _ctx(hours=6, t_pipe=np.nan, t_heat_sp=25.0)
+    res = R.replay(cold)
+    assert res.meta["boiler_mode"] == "heating setpoint"
+    assert res.states["u_boil"].between(0, 1).all() and res.states["u_boil"].max() == 1.0

@@ -16,10 +16,23 @@ over their hour):
   clip((CO2_sp − CO2_air,sim) / 100 ppm, 0, 1) by day (radiation > 50 W m-2), 0 at night —
   a dosing controller that follows the logged setpoint (an open-loop proxy computed from the
   logged CO2 instead saturates and overdoses: 5,000 ppm in AGC3 windows);
-* ``uBoil``: a proportional tracking rule inside the step, uBoil = clip(0.2 °C⁻¹ (T_pipe,logged
-  − T_pipe,sim), 0, 1), since GreenLight's pipe temperature is a state driven only by the boiler
-  valve. Where no pipe temperature is logged, the heating setpoint is tracked with the air
-  temperature instead (gain 0.5 °C⁻¹). The replayed pipe temperature's own error is reported.
+* heating, where a pipe temperature is logged: the logged pipe temperature is *prescribed*.
+  GreenLight's pipe temperature is a state driven only by the boiler valve, and a tracking rule
+  on it leaves a steady shortfall (4.1 °C RMSE on AGC2 Reference windows, saturated valve in
+  January). Instead, at the start of every 5-min step the pipe state is set to the logged
+  pipe temperature (the hourly mean held over its hour, like every other logged action; a
+  circuit-off reading is taken as the air temperature: :func:`glaudit.data.teams.pipe_temperature`)
+  and uBoil is the value at which the modelled pipe temperature does not change at the step's
+  start (:func:`pipe_boiler`; GreenLight's pipe balance is affine in uBoil, and uBoil is not
+  clipped: it is the closure of a prescribed input, so boiler capacity plays no part). What
+  heats the air is then the logged pipe temperature through GreenLight's pipe-to-air transfer.
+  (Measured on the 20 replay contexts: interpolating the hourly means linearly between hour
+  centres instead misses the logged hourly means by up to 1.9 °C RMSE, because it halves
+  one-hour heating pulses; holding them gives the figures of ``05_comparability``.)
+  Where only a heating setpoint is logged, the setpoint is tracked with the air temperature
+  (uBoil = clip(0.5 °C⁻¹ (T_sp − T_air,sim), 0, 1), capacity-limited); where neither is
+  logged the boiler stays off, and ``meta["boiler_mode"]`` says so. The replayed pipe
+  temperature's own error against the log is reported (:func:`objective`, ``rmse_pipe``).
 
 Derived parameters are recomputed from base ones (:func:`parameter_vector`); gl-gym computes
 them once. Solver failures, NaN and blow-ups are caught and returned as a failed result.
@@ -47,7 +60,6 @@ from glaudit.data.contract import Context
 from glaudit.errors import ConfigError, DataError
 
 STEP_S = 300.0
-PIPE_GAIN = 0.2      # uBoil per °C of pipe-temperature shortfall
 HEAT_SP_GAIN = 0.5   # uBoil per °C of air below the heating setpoint (no pipe logged)
 CO2_BAND = 100.0     # ppm below the logged CO2 setpoint at which the proxy valve is fully open
 #: The calibration search's parameters, index -> name (one table: ``glaudit.greenlight``).
@@ -168,33 +180,66 @@ METHODS = ("compiled", "cvodes")
 DEFAULT_METHOD = "compiled"
 
 
-def _logged_controls(x, uo, tg, d):
-    """The six GreenLight controls of one step (SX): the boiler tracking rule and the CO2
-    setpoint proxy computed from the state at the step's start, the other logged actions held."""
+def pipe_boiler(x, uo, tg, d, p):
+    """(state with the pipe set to the logged temperature ``tg[0]`` (°C), uBoil) for one step
+    under a prescribed pipe temperature: uBoil makes GreenLight's pipe derivative zero at the
+    step's start (the derivative is affine in uBoil). CasADi SX or numbers."""
+    import casadi as ca
+    from gl_gym.models.GreenLight.ode import ODE
+
+    xr = ca.vertcat(x[:9], tg[0], x[10:])
+    f0 = ODE(xr, ca.vertcat(0, uo), d, p)[9]
+    f1 = ODE(xr, ca.vertcat(1, uo), d, p)[9]
+    return xr, -f0 / (f1 - f0)
+
+
+@lru_cache(maxsize=1)
+def pipe_boiler_function():
+    """:func:`pipe_boiler` as a CasADi function (x, uo, pipe °C, d, p) -> (x0, uBoil), for step
+    loops outside the replay (tests, benchmarks)."""
     import casadi as ca
 
-    boil_pipe = PIPE_GAIN * (tg[0] - x[9])
-    boil_air = HEAT_SP_GAIN * (tg[1] - x[2])
-    boil = ca.fmin(1, ca.fmax(0, ca.if_else(tg[2] > 0.5, boil_pipe, boil_air)))
+    x, uo, d, p = ca.SX.sym("x", 28), ca.SX.sym("uo", 5), ca.SX.sym("d", 10), ca.SX.sym("p", 208)
+    pipe = ca.SX.sym("pipe")
+    xr, boil = pipe_boiler(x, uo, ca.vertcat(pipe, ca.SX.zeros(len(TARGET_ROWS) - 1)), d, p)
+    return ca.Function("pipe_boiler", [x, uo, pipe, d, p], [xr, boil])
+
+
+def _logged_controls(x, uo, tg, d, p):
+    """The step's start state and its six GreenLight controls (SX): the pipe prescription (or,
+    without a logged pipe, the heating-setpoint rule) and the CO2 setpoint proxy computed from
+    the state at the step's start, the other logged actions held."""
+    import casadi as ca
+
+    xr, boil_pipe = pipe_boiler(x, uo, tg, d, p)
+    boil_air = ca.fmin(1, ca.fmax(0, HEAT_SP_GAIN * (tg[1] - x[2])))
+    prescribed = tg[2] > 0.5
+    boil = ca.if_else(prescribed, boil_pipe, boil_air)
+    x0 = ca.if_else(prescribed, xr, x)
     co2_ppm = mg_to_ppm(x[2], x[0])
     co2_sp = ca.fmin(1, ca.fmax(0, (tg[3] - co2_ppm) / CO2_BAND)) * (d[0] > physics.DAY_RADIATION)
     co2 = ca.if_else(tg[4] > 0.5, co2_sp, uo[0])
-    return ca.vertcat(boil, co2, uo[1:])
+    return x0, ca.vertcat(boil, co2, uo[1:])
+
+
+#: Rows of the per-step target matrix (see :func:`_prepare`).
+TARGET_ROWS = ("pipe", "heat_sp", "pipe_prescribed", "co2_sp", "use_co2_sp")
 
 
 @lru_cache(maxsize=4)
 def _step_function(method: str = DEFAULT_METHOD, dt: float = STEP_S):
-    """CasADi step G(x, u5, targets, d, p) -> (x_next, [uBoil, uCO2]) with the boiler tracking
-    rule and the CO2 proxy inside, integrated by ``method`` (see :data:`METHODS`)."""
+    """CasADi step G(x, u5, targets, d, p) -> (x_next, [uBoil, uCO2]) with the pipe
+    prescription, the heating-setpoint rule and the CO2 proxy inside, integrated by ``method``
+    (see :data:`METHODS`)."""
     import casadi as ca
 
     _check_method(method)
     x = ca.SX.sym("x", 28)
     uo = ca.SX.sym("uo", 5)      # co2, thscr, vent, lamp, blscr
-    tg = ca.SX.sym("tg", 5)      # pipe target, heat-setpoint target, use_pipe, CO2 sp, use_sp
+    tg = ca.SX.sym("tg", len(TARGET_ROWS))
     d = ca.SX.sym("d", 10)
     p = ca.SX.sym("p", 208)
-    u = _logged_controls(x, uo, tg, d)
+    x0, u = _logged_controls(x, uo, tg, d, p)
     if method == "cvodes":
         from gl_gym.models.GreenLight.utils import define_model
 
@@ -203,7 +248,7 @@ def _step_function(method: str = DEFAULT_METHOD, dt: float = STEP_S):
         from glaudit import integrate
 
         F = integrate.cvodes(dt)
-    xn = F(x0=x, u=u, p=ca.vertcat(d, p))["xf"]
+    xn = F(x0=x0, u=u, p=ca.vertcat(d, p))["xf"]
     return ca.Function("G", [x, uo, tg, d, p], [xn, u[:2]])
 
 
@@ -281,7 +326,7 @@ class _Inputs:
 
     x0: np.ndarray
     controls: np.ndarray   # (5, n): co2, thscr, vent, lamp, blscr
-    targets: np.ndarray    # (5, n): pipe target, heat-setpoint target, use_pipe, CO2 sp, use_sp
+    targets: np.ndarray    # (5, n): rows TARGET_ROWS
     d: np.ndarray          # (n, 10) weather
     p: np.ndarray          # (208,) integration parameters
     meta: dict
@@ -311,19 +356,20 @@ def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario,
         return f"input: {exc}"
     n = len(d)
     use_pipe = u["t_pipe_target"].notna().any()
-    targets = np.zeros((5, n))
-    if not use_pipe and not u["t_heat_target"].notna().any():
-        targets[1] = -100.0  # no heating information: boiler stays off
+    targets = np.zeros((len(TARGET_ROWS), n))
+    if use_pipe:
+        targets[0] = u["t_pipe_target"].ffill().bfill().to_numpy()
+        targets[2] = 1.0
+    elif u["t_heat_target"].notna().any():
+        targets[1] = u["t_heat_target"].ffill().bfill().to_numpy()
     else:
-        targets[0] = u["t_pipe_target"].ffill().bfill().fillna(0).to_numpy()
-        targets[1] = u["t_heat_target"].ffill().bfill().fillna(0).to_numpy()
-        targets[2] = 1.0 if use_pipe else 0.0
+        targets[1] = -100.0  # no heating information: boiler stays off
     use_sp = u["co2_sp_target"].notna().any()
     if use_sp:
         targets[3] = u["co2_sp_target"].ffill().bfill().to_numpy()
         targets[4] = 1.0
     heating_logged = use_pipe or u["t_heat_target"].notna().any()
-    meta = {"boiler_mode": "pipe tracking" if use_pipe else "heating setpoint" if heating_logged
+    meta = {"boiler_mode": "pipe prescribed" if use_pipe else "heating setpoint" if heating_logged
             else "off (no pipe temperature or heating setpoint logged)",
             "co2_mode": "setpoint tracking" if use_sp else "logged dosing",
             "co2_capacity_kg_m2_h": float(p[109] / p[46] * 3600 * 1e-6)}

@@ -215,7 +215,8 @@ register(Effect(
     "m m-2 (lPipe)", 0.4, 4.0, 1.3375, _param("lPipe"), log_scale=True))
 register(Effect(
     "heating_capacity", "boiler capacity per floor area (pBoil / aFlr): limits heating when "
-    "the valve saturates", "W m-2 (pBoil / aFlr)", 20.0, 400.0, 130.0,
+    "the valve saturates (only where heating follows a logged setpoint: a logged pipe "
+    "temperature is prescribed, so capacity plays no part there)", "W m-2 (pBoil / aFlr)", 20.0, 400.0, 130.0,
     _param("pBoil", lambda v: v * _FLOOR), log_scale=True))
 register(Effect(
     "co2_injection", "CO2 actually delivered per logged dose (or, under setpoint tracking, "
