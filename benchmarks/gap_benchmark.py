@@ -97,10 +97,10 @@ class Case:
 
 def code_hash() -> str:
     """Fingerprint of the replay and the gap engine: a change to either re-runs every case."""
+    from glaudit.gap.season import CODE
     from glaudit.provenance import source_fingerprint
 
-    gap = sorted(f"gap/{p.name}" for p in (paths.ROOT / "src" / "glaudit" / "gap").glob("*.py"))
-    return source_fingerprint(("replay.py", "integrate.py", "physics.py", "greenlight.py", *gap))
+    return source_fingerprint(CODE + ("gap/twin.py",))
 
 
 def cases(split: str) -> list[Case]:

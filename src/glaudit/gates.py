@@ -28,13 +28,23 @@ class GateResult:
         return ("passes the gate: " if self.passed else "fails the gate: ") + "; ".join(parts)
 
 
+def gate_from(default: "pd.DataFrame", candidate: "pd.DataFrame") -> GateResult:
+    """The gate for any simulator variant, from two :func:`glaudit.calibrate.evaluate` frames
+    (columns ``context``, ``validation_J``, ``validation_rmse_t``) of default GreenLight and of
+    the variant on the same contexts; a failed replay counts as no improvement and as a
+    guard failure."""
+    d = default.set_index("context")
+    c = candidate.set_index("context").reindex(d.index)
+    delta_j = d["validation_J"] - c["validation_J"]
+    improved = int((delta_j > 0).sum())
+    guard = bool((c["validation_rmse_t"] - d["validation_rmse_t"] <= GUARD_C).all())
+    return GateResult(passed=improved * 2 > len(d) and guard, improved=improved,
+                      contexts=len(d), guard_passed=guard, mean_delta_j=float(delta_j.mean()))
+
+
 def preprint_gate(res: calibrate.SearchResult) -> GateResult:
     """The gate for the selected candidate of a calibration search."""
-    g = calibrate.gates_table(res).iloc[:-1]
-    improved = int((g["delta_J"] > 0).sum())
-    guard = bool((g["candidate_T_rmse"] - g["default_T_rmse"] <= GUARD_C).all())
-    return GateResult(passed=improved * 2 > len(g) and guard, improved=improved, contexts=len(g),
-                      guard_passed=guard, mean_delta_j=float(g["delta_J"].mean()))
+    return gate_from(res.default, res.evaluations[res.evaluations.candidate == res.selected])
 
 
 def search_summary(res: calibrate.SearchResult) -> "pd.DataFrame":

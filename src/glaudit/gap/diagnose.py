@@ -291,7 +291,8 @@ def input_tracking(ctx: Context, res: R.ReplayResult) -> list[dict]:
 
     if "t_pipe" in a and a["t_pipe"].notna().any():
         row("t_pipe", "°C", h["t_pipe"].to_numpy(float), a["t_pipe"].to_numpy(float),
-            "replayed pipe temperature (boiler tracking rule) vs logged")
+            "replayed pipe temperature (the logged one, prescribed: hourly means of "
+            "end-of-step states) vs logged")
     if res.meta.get("boiler_mode", "").startswith("off"):
         out.append({"input": "heating", "units": "-", "n": 0, "bias": None, "rmse": None,
                     "note": "no pipe temperature or heating setpoint logged: the replayed "

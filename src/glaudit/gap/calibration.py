@@ -1,0 +1,181 @@
+"""How much of the real-log gap a calibration can remove (``gap:calibration_explained``).
+
+``06_calibration`` finds no candidate of the preprint's 24-candidate random search that passes
+the gate. Is that the search, the twelve parameters, or an effect outside them? This module
+puts beside the random search, on the same contexts, halves and gate
+(:func:`glaudit.gates.gate_from`):
+
+* a real bounded optimiser over the same twelve parameters and bounds:
+  :func:`de_search`, ``scipy.optimize.differential_evolution`` minimising the mean
+  scoring-half J with the same 1 °C guard as a penalty (the random search applies it when it
+  selects), in the unit cube of the bounds (log-scaled where the search is), hGh kept above
+  hAir as the search does (:func:`glaudit.calibrate.feasible`);
+* the *effect-informed* simulator: named effects (:mod:`glaudit.gap.effects`) fitted jointly
+  on the scoring halves (:func:`glaudit.gap.season.joint_fit`), one shared magnitude per
+  effect over all contexts, like the shared candidate.
+
+Every variant is then judged on the validation halves it was not fitted on.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from glaudit import calibrate as K
+from glaudit import gates
+from glaudit import replay as R
+from glaudit.data.contract import Context
+from glaudit.gap import effects as E
+
+GUARD_PENALTY = 10.0  # added to the mean scoring J of a vector that breaks the guard
+
+
+def evaluate(contexts: list[Context], overrides: dict | None = None,
+             effects: dict | None = None) -> pd.DataFrame:
+    """:func:`glaudit.calibrate.evaluate` of a parameter vector with named effects on top."""
+    scenario = E.scenario(effects or {})
+    rows = []
+    for ctx in contexts:
+        res = R.replay(ctx, overrides, scenario)
+        row = {"context": ctx.id, "ok": res.ok, "error": res.error}
+        for half in ("scoring", "validation"):
+            o = R.objective(res, ctx, half)
+            row.update({f"{half}_{k}": v for k, v in o.items() if k != "error"})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+# ----------------------------------------------------------------- differential evolution
+ORDER = tuple(K.BOUNDS)  # parameter indices in the optimiser's coordinate order
+
+
+def from_unit(z) -> dict:
+    """A point of the unit cube as parameter overrides (index → value) inside the bounds."""
+    out = {}
+    for i, u in zip(ORDER, np.clip(np.asarray(z, float), 0.0, 1.0)):
+        lo, hi = K.BOUNDS[i]
+        out[i] = float(np.exp(np.log(lo) + u * (np.log(hi) - np.log(lo)))) \
+            if i in K.LOG_SCALED else float(lo + u * (hi - lo))
+    return K.feasible(out)
+
+
+def to_unit(values: dict) -> np.ndarray:
+    z = []
+    for i in ORDER:
+        lo, hi = K.BOUNDS[i]
+        v = float(np.clip(values[i], lo, hi))
+        z.append((np.log(v) - np.log(lo)) / (np.log(hi) - np.log(lo)) if i in K.LOG_SCALED
+                 else (v - lo) / (hi - lo))
+    return np.asarray(z)
+
+
+@dataclass(frozen=True)
+class DESpec:
+    """``scipy.optimize.differential_evolution`` settings (population = popsize × 12)."""
+
+    popsize: int = 5
+    maxiter: int = 8
+    seed: int = 41
+    mutation: tuple = (0.5, 1.0)
+    recombination: float = 0.7
+    init: str = "latinhypercube"
+
+
+def penalised_j(frame: pd.DataFrame, default: pd.DataFrame) -> float:
+    """Mean scoring-half J, plus :data:`GUARD_PENALTY` when the guard fails on any context
+    (a failed replay fails it)."""
+    guard = K.guard(default, frame)
+    j = float(frame["scoring_J"].mean()) if frame["ok"].all() else np.inf
+    return j + (0.0 if guard.all() else GUARD_PENALTY) if np.isfinite(j) else 1e3
+
+
+def _chunk(task):
+    zs, contexts, default = task
+    return [penalised_j(evaluate(contexts, from_unit(z)), default) for z in zs]
+
+
+def de_key(ids: list[str], spec: DESpec) -> str:
+    from glaudit.provenance import source_fingerprint
+
+    blob = json.dumps({"contexts": list(ids), "spec": asdict(spec),
+                       "code": source_fingerprint(K.SEARCH_CODE + ("gap/calibration.py",
+                                                                   "gap/effects.py"))},
+                      sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def de_search(contexts: list[Context], spec: DESpec = DESpec(), *, n_jobs: int = 2,
+              cache: Path | None = None, progress: bool = True) -> dict:
+    """Differential evolution over the twelve parameters (see module doc), cached as JSON under
+    ``<run cache>/calibration_de/<hash>.json`` by the contexts, the spec and the code. Returns
+    the best vector (``values``, index → value), its penalised scoring J, the evaluation count
+    and the best value per generation."""
+    from scipy.optimize import differential_evolution
+    from tqdm.auto import tqdm
+
+    from glaudit import provenance
+    from glaudit.executor import parallel_map
+    from glaudit.paths import run_cache_dir
+    from glaudit.safeio import atomic_write_text
+
+    ids = [c.id for c in contexts]
+    folder = Path(cache or run_cache_dir()) / "calibration_de"
+    target = folder / f"{de_key(ids, spec)}.json"
+    if target.is_file():
+        out = json.loads(target.read_text())
+        out["values"] = {int(k): v for k, v in out["values"].items()}
+        return out
+    default = K.evaluate(None, contexts)
+    bar = tqdm(total=spec.maxiter, desc="differential evolution", disable=not progress)
+    history = []
+
+    def workers(func, zs):  # a map over the population, in n_jobs chunks (one task each)
+        zs = list(zs)
+        k = max(1, min(n_jobs, len(zs)))
+        parts = [zs[i::k] for i in range(k)]
+        res = parallel_map(_chunk, [((p, contexts, default),) for p in parts], n_jobs=k,
+                           progress=False)
+        out = np.empty(len(zs))
+        for i in range(k):
+            out[i::k] = res[i]
+        return out
+
+    def callback(intermediate_result):
+        history.append(float(intermediate_result.fun))
+        bar.update(1)
+
+    r = differential_evolution(lambda z: _chunk(([z], contexts, default))[0],
+                               [(0.0, 1.0)] * len(ORDER), popsize=spec.popsize,
+                               maxiter=spec.maxiter, seed=spec.seed, mutation=spec.mutation,
+                               recombination=spec.recombination, init=spec.init, polish=False,
+                               updating="deferred", workers=workers, tol=0.0,
+                               callback=callback)
+    bar.close()
+    out = {"values": from_unit(r.x), "penalised_scoring_J": float(r.fun), "nfev": int(r.nfev),
+           "generations": int(r.nit), "history": history, "contexts": ids, "spec": asdict(spec),
+           **provenance.record()}
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(target, json.dumps(out, default=str))
+    return out
+
+
+# ----------------------------------------------------------------- the comparison table
+def variant_row(name: str, how: str, default: pd.DataFrame, frame: pd.DataFrame) -> dict:
+    """One simulator variant judged on the validation halves, with the preprint's gate."""
+    g = gates.gate_from(default, frame)
+    d = default.set_index("context")
+    c = frame.set_index("context").reindex(d.index)
+    worst_t = float((c["validation_rmse_t"] - d["validation_rmse_t"]).max())
+    return {"variant": name, "how": how, "contexts": g.contexts, "improved": g.improved,
+            "mean_validation_J": float(c["validation_J"].mean()),
+            "mean_delta_J": g.mean_delta_j,
+            "mean_delta_T_rmse": float((d["validation_rmse_t"] - c["validation_rmse_t"]).mean()),
+            "worst_T_rmse_increase": worst_t,
+            "mean_scoring_J": float(c["scoring_J"].mean()),
+            "guard": "holds" if g.guard_passed else "fails",
+            "gate": "passes" if g.passed else "fails", "gate_reason": g.reason}

@@ -1,0 +1,302 @@
+"""The sim-to-real gap of the real AGC greenhouses across the season (``11_sim2real_gap``).
+
+Three steps, each on top of :func:`glaudit.gap.diagnose.diagnose` with the thresholds fixed on
+the twin benchmark (nothing here is tuned on real data):
+
+1. :func:`windows` picks diagnosis windows across each trace, not one per team: AGC2 Reference
+   every ``every_days`` days, and ``per_team`` windows (early, middle, late) of every other
+   team or compartment, under one missing-data policy.
+2. :func:`diagnose_window` diagnoses one window and keeps its ``diagnosis.json`` under
+   ``data/runs/diagnoses/`` (beside the finished PPO runs and calibration searches, committed)
+   by a hash of the window's data, the settings and the source of the replay and the gap
+   engine, so an interrupted season run resumes and a finished one is not re-run;
+   :func:`window_row` and :func:`pooled_gap_map` summarise them per window and per edition.
+3. :func:`transfer` tells a facility effect from window noise: the effects selected anywhere
+   in a facility are fitted *jointly* on the scoring halves of some of its windows
+   (:func:`joint_fit`) and judged on the held-out halves of the others (folds of windows).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from glaudit import provenance
+from glaudit.data.contract import Context
+from glaudit.gap import cells as C
+from glaudit.gap import effects as E
+from glaudit.gap.diagnose import PENALTY, Settings, diagnose, evaluate, fingerprint
+
+#: What a diagnosis depends on besides its window's data and settings.
+CODE = ("replay.py", "integrate.py", "physics.py", "greenlight.py", "gap/cells.py",
+        "gap/diagnose.py", "gap/effects.py", "gap/noise.py")
+
+
+@dataclass(frozen=True)
+class SeasonSpec:
+    """Which windows of the real logs are diagnosed."""
+
+    policy: str = "impute"
+    every_days: int = 14          # AGC2 Reference: one window per this many days
+    dense: tuple = (("agc2", "Reference"),)
+    per_team: int = 3             # every other team / compartment: early, middle, late
+    sources: tuple = ("agc1", "agc2", "agc3-exp1", "agc3-exp2", "agc4")
+
+
+POSITIONS = {1: ("middle",), 2: ("early", "late"), 3: ("early", "middle", "late")}
+
+
+def windows(listing: pd.DataFrame, spec: SeasonSpec = SeasonSpec()) -> pd.DataFrame:
+    """The windows to diagnose, from ``glaudit contexts --all`` (:func:`glaudit.data.listing.
+    contexts` with ``every=True``): one row per window with its ``position`` in the trace."""
+    df = listing[(listing["policy"] == spec.policy) & listing["source"].isin(spec.sources)]
+    out = []
+    for (source, team), g in df.groupby(["source", "team"], sort=True):
+        g = g.sort_values("start_day")
+        days = g["start_day"].to_numpy()
+        if (source, team) in spec.dense:
+            picks, want = [], days[0]
+            while want <= days[-1]:
+                k = int(np.searchsorted(days, want))
+                if k < len(days) and (not picks or days[k] > days[picks[-1]]):
+                    picks.append(k)
+                want += spec.every_days
+            labels = [f"day {days[k]}" for k in picks]
+        else:
+            n = min(spec.per_team, len(g))
+            picks = sorted({int(round(q * (len(g) - 1))) for q in np.linspace(0, 1, n)}) \
+                if n > 1 else [len(g) // 2]
+            labels = list(POSITIONS.get(len(picks), [f"#{k}" for k in picks]))
+        rows = g.iloc[picks].assign(position=labels)
+        out.append(rows)
+    return pd.concat(out, ignore_index=True) if out else df.iloc[:0]
+
+
+def cache_key(ctx: Context, settings: Settings) -> str:
+    blob = json.dumps({"context": ctx.id, "data": fingerprint(ctx), "indoor":
+                       pd.util.hash_pandas_object(ctx.indoor, index=False).sum().item(),
+                       "split": str(ctx.split_time), "settings": asdict(settings),
+                       "code": provenance.source_fingerprint(CODE)}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def diagnose_window(ctx: Context, settings: Settings = Settings(), *, cache: Path | None = None,
+                    progress: bool = False) -> dict:
+    """``diagnosis.json`` of one window, from the cache when its data, settings and code are
+    unchanged (written atomically)."""
+    from glaudit import paths
+    from glaudit.gap.report import jsonable
+    from glaudit.safeio import atomic_write_text
+
+    folder = Path(cache or paths.run_cache_dir()) / "diagnoses"
+    target = folder / f"{cache_key(ctx, settings)}.json"
+    if target.is_file():
+        return json.loads(target.read_text())
+    diag = jsonable(diagnose(ctx, settings, progress=progress))
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(target, json.dumps(diag, default=str))
+    return diag
+
+
+def _hourly_weather_mean(ctx: Context, column: str) -> float:
+    return float(np.nanmean(C.hourly_weather(ctx, column)))
+
+
+def window_row(ctx: Context, diag: dict) -> dict:
+    """One window's diagnosis in one row: conditions, input tracking, gap, verdict."""
+    v, top = diag["verdict"], diag["candidates"][0]
+    pipe = [r for r in diag["input_tracking"] if r.get("input") == "t_pipe"]
+    heating = [r for r in diag["input_tracking"] if r.get("input") == "heating"]
+    source, team = ctx.id.split("/")[:2]
+    lamp = ctx.actions["lamp"].to_numpy(float) if "lamp" in ctx.actions else np.array([np.nan])
+    t_air_bias = next((c["bias"] for c in diag["gap_map"]
+                       if c["channel"] == "t_air" and c["regime"] == C.ALL), np.nan)
+    return {"context": ctx.id, "source": source, "team": team,
+            "start": diag["window"]["start"], "t_out_mean": _hourly_weather_mean(ctx, "t_out"),
+            "radiation_mean": _hourly_weather_mean(ctx, "radiation"),
+            "lamp_hours_per_day": float(np.nansum(lamp >= C.LAMP_ON)) / (len(lamp) / 24),
+            "inputs": "heating not logged (boiler off)" if heating else "reproduced",
+            "pipe_rmse": pipe[0]["rmse"] if pipe else np.nan,
+            "t_air_bias": t_air_bias,
+            "J_noise": diag["noise"]["J_noise"], "heldout_J_before": diag["heldout_J"]["before"],
+            "heldout_J_after": diag["heldout_J"]["after"], "verdict": v["effect"],
+            "where": f"{v['where']['channel']}/{v['where']['regime']}",
+            "shrinkage": v["shrinkage"], "explained_above_noise": v["explained_above_noise"],
+            "selected": "+".join(f"{s['effect']}={s['magnitude']:.4g}" for s in diag["selected"]),
+            "top_candidate": top["effect"], "top_shrinkage": top["heldout_shrinkage"],
+            "top_ci_low": top["ci_low"], "top_ci_high": top["ci_high"],
+            "support": diag["support"]}
+
+
+def pooled_gap_map(rows: pd.DataFrame, diags: dict) -> pd.DataFrame:
+    """Per edition, channel and regime: the mean share of the squared gap over its windows
+    (windows whose inputs are not reproduced left out), the mean bias and how many windows
+    rank the cell first."""
+    recs = []
+    for _, r in rows[rows["inputs"] == "reproduced"].iterrows():
+        gm = [c for c in diags[r["context"]]["gap_map"] if c["regime"] != C.ALL]
+        first = max(gm, key=lambda c: c["share"]) if gm else None
+        for c in gm:
+            recs.append({"source": r["source"], "context": r["context"], "channel": c["channel"],
+                         "regime": c["regime"], "share": c["share"], "bias": c["bias"],
+                         "first": c is first})
+    df = pd.DataFrame(recs)
+    if df.empty:
+        return df
+    out = df.groupby(["source", "channel", "regime"]).agg(
+        windows=("context", "nunique"), mean_share=("share", "mean"),
+        mean_bias=("bias", "mean"), ranked_first=("first", "sum")).reset_index()
+    return out.sort_values(["source", "mean_share"], ascending=[True, False], ignore_index=True)
+
+
+def run(store, spec: SeasonSpec = SeasonSpec(), settings: Settings = Settings(), *,
+        listing: pd.DataFrame | None = None, limit: int | None = None, cache: Path | None = None,
+        progress: bool = True) -> tuple[pd.DataFrame, dict, dict]:
+    """Diagnose every window of :func:`windows` (the first ``limit`` only, when given): the
+    per-window table, the diagnoses and the contexts, by context id."""
+    from tqdm.auto import tqdm
+
+    from glaudit.data.contract import load_context
+    from glaudit.data.listing import contexts as listed
+
+    chosen = windows(listing if listing is not None else
+                     listed(store, list(spec.sources), every=True), spec)
+    ids = list(chosen["id"])[:limit]
+    rows, diags, ctxs = [], {}, {}
+    for cid in tqdm(ids, desc="season windows", disable=not progress):
+        ctx = load_context(store, cid)
+        diags[cid] = diagnose_window(ctx, settings, cache=cache)
+        ctxs[cid] = ctx
+        rows.append(window_row(ctx, diags[cid]))
+    table = pd.DataFrame(rows).merge(chosen[["id", "position"]].rename(columns={"id": "context"}),
+                                     on="context")
+    return table, diags, ctxs
+
+
+# ----------------------------------------------------------------- transfer across windows
+def _mean_j(contexts: list[Context], frames: list[C.Frame], values: dict, half: str) -> float:
+    js = []
+    for ctx, fr in zip(contexts, frames):
+        res = evaluate(ctx, fingerprint(ctx), values)
+        j = C.objective(fr, C.simulated(res.hourly), half)["J"] if res.ok else PENALTY
+        js.append(j if np.isfinite(j) else PENALTY)
+    return float(np.mean(js))
+
+
+def joint_fit(contexts: list[Context], effects: list[str], settings: Settings = Settings(),
+              sweeps: int = 1) -> dict:
+    """Magnitudes of ``effects`` minimising the mean scoring-half J over ``contexts`` (one
+    bounded scalar fit per effect in turn, ``sweeps`` coordinate sweeps, each effect kept at
+    its default when that is no worse)."""
+    from scipy.optimize import minimize_scalar
+
+    frames = [C.frame(c, settings.block_hours) for c in contexts]
+    values = {n: E.get(n).default for n in effects}
+    for _ in range(sweeps):
+        for n in effects:
+            e = E.get(n)
+
+            def score(z, n=n, e=e):
+                return _mean_j(contexts, frames, {**values, n: e.from_unit(z)}, "scoring")
+
+            r = minimize_scalar(score, bounds=(0.0, 1.0), method="bounded",
+                                options={"xatol": settings.fit_xatol})
+            if r.fun < _mean_j(contexts, frames, {**values, n: e.default}, "scoring"):
+                values[n] = float(e.from_unit(r.x))
+            else:
+                values[n] = e.default
+    return values
+
+
+def heldout_shrinkage(ctx: Context, values: dict, settings: Settings = Settings()) -> dict:
+    """Held-out J of one window before and after ``values``, and the shrinkage."""
+    fr = C.frame(ctx, settings.block_hours)
+    before = _mean_j([ctx], [fr], {}, "heldout")
+    after = _mean_j([ctx], [fr], values, "heldout")
+    return {"J_before": before, "J_after": after, "shrinkage": 1.0 - after / before}
+
+
+def _fold(task) -> list[dict]:
+    train, test, effects, settings, facility, fold = task
+    values = joint_fit(train, effects, settings)
+    out = []
+    for ctx in test:
+        out.append({"facility": facility, "fold": fold, "context": ctx.id,
+                    "trained_on": len(train), "effects": "+".join(effects),
+                    "magnitudes": json.dumps({k: round(v, 6) for k, v in values.items()}),
+                    **heldout_shrinkage(ctx, values, settings)})
+    return out
+
+
+def transfer_tasks(contexts: dict[str, Context], rows: pd.DataFrame, diags: dict,
+                   settings: Settings = Settings(), max_folds: int = 3) -> list[tuple]:
+    """Fold tasks per facility (edition and team) with at least two windows whose inputs are
+    reproduced: the effects selected in any of its windows (most often selected first, at most
+    ``settings.max_effects``); windows dealt round-robin into ``min(n, max_folds)`` folds, each
+    fitted on the other folds."""
+    tasks = []
+    ok = rows[rows["inputs"] == "reproduced"]
+    for (source, team), g in ok.groupby(["source", "team"], sort=True):
+        ids = list(g.sort_values("start")["context"])
+        if len(ids) < 2:
+            continue
+        counts: dict = {}
+        for cid in ids:
+            for s in diags[cid]["selected"]:
+                counts[s["effect"]] = counts.get(s["effect"], 0) + 1
+        effects = sorted(counts, key=lambda n: (-counts[n], n))[:settings.max_effects]
+        if not effects:
+            continue
+        k = min(len(ids), max_folds)
+        folds = [ids[i::k] for i in range(k)]
+        for f, test in enumerate(folds):
+            train = [contexts[c] for c in ids if c not in test]
+            tasks.append((train, [contexts[c] for c in test], effects, settings,
+                          f"{source}/{team}", f))
+    return tasks
+
+
+def transfer(contexts: dict[str, Context], rows: pd.DataFrame, diags: dict,
+             settings: Settings = Settings(), *, n_jobs: int | None = None,
+             progress: bool = True) -> pd.DataFrame:
+    """Cross-window transfer (see module doc), one row per withheld window, with the shrinkage
+    the window's own diagnosis reached beside it."""
+    from glaudit.executor import parallel_map
+
+    tasks = transfer_tasks(contexts, rows, diags, settings)
+    out = [r for rs in parallel_map(_fold, [(t,) for t in tasks], n_jobs=n_jobs,
+                                    desc="transfer folds", progress=progress) for r in rs]
+    df = pd.DataFrame(out)
+    if not df.empty:
+        own = rows.set_index("context")["shrinkage"]
+        df["own_shrinkage"] = df["context"].map(own)
+    return df
+
+
+def seasonal_trend(rows: pd.DataFrame, diags: dict, min_windows: int = 5) -> pd.DataFrame:
+    """Per facility with at least ``min_windows`` reproduced windows and per effect selected
+    there: Spearman ρ of the window's own fitted magnitude (its single-effect candidate fit)
+    with the window's mean outdoor temperature and lamp hours per day."""
+    from scipy.stats import spearmanr
+
+    recs = []
+    ok = rows[rows["inputs"] == "reproduced"]
+    for (source, team), g in ok.groupby(["source", "team"], sort=True):
+        if len(g) < min_windows:
+            continue
+        effects = {s["effect"] for cid in g["context"] for s in diags[cid]["selected"]}
+        for n in sorted(effects):
+            mags = [next(c["magnitude"] for c in diags[cid]["candidates"] if c["effect"] == n)
+                    for cid in g["context"]]
+            for driver in ("t_out_mean", "lamp_hours_per_day"):
+                x = g[driver].to_numpy(float)
+                rho, p = spearmanr(x, mags) if np.ptp(x) > 0 else (np.nan, np.nan)
+                recs.append({"facility": f"{source}/{team}", "effect": n, "driver": driver,
+                             "windows": len(g), "rho": float(rho), "p": float(p),
+                             "magnitude_min": float(np.min(mags)),
+                             "magnitude_max": float(np.max(mags))})
+    return pd.DataFrame(recs)

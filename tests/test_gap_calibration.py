@@ -1,0 +1,55 @@
+"""The calibration comparison of the gap on the real logs (glaudit.gap.calibration, gates)."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from glaudit import calibrate as K
+from glaudit import gates
+from glaudit.gap import calibration as GC
+
+
+def test_unit_cube_round_trip_inside_the_bounds():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        v = GC.from_unit(rng.uniform(size=len(GC.ORDER)))
+        for i, (lo, hi) in K.BOUNDS.items():
+            assert lo <= v[i] <= hi
+        assert v[49] >= v[48] + K.MIN_TOP_HEIGHT - 1e-12
+    warm = K.warm_start_default()
+    back = GC.from_unit(GC.to_unit(warm))
+    assert back == pytest.approx(K.feasible(dict(warm)))
+
+
+def frame(j, t, ok=True):
+    return pd.DataFrame({"context": ["a", "b", "c"], "ok": ok, "scoring_J": j,
+                         "validation_J": j, "validation_rmse_t": t})
+
+
+def test_gate_from_needs_most_contexts_and_the_guard():
+    d = frame([1.0, 1.0, 1.0], [2.0, 2.0, 2.0])
+    assert gates.gate_from(d, frame([0.9, 0.9, 1.1], [2.0, 2.0, 2.5])).passed
+    assert not gates.gate_from(d, frame([0.9, 1.1, 1.1], [2.0, 2.0, 2.0])).passed  # 1 of 3
+    g = gates.gate_from(d, frame([0.5, 0.5, 0.5], [2.0, 2.0, 3.2]))  # guard: +1.2 °C on c
+    assert not g.passed and not g.guard_passed and g.improved == 3
+
+
+def test_penalised_j_adds_the_guard_penalty():
+    d = frame([1.0, 1.0, 1.0], [2.0, 2.0, 2.0])
+    assert GC.penalised_j(frame([0.5, 0.5, 0.5], [2.0, 2.0, 2.0]), d) == pytest.approx(0.5)
+    assert GC.penalised_j(frame([0.5, 0.5, 0.5], [2.0, 2.0, 3.5]), d) == pytest.approx(
+        0.5 + GC.GUARD_PENALTY)
+
+
+def test_de_search_is_cached_and_deterministic(tmp_path):
+    from tests.test_replay import _ctx
+
+    ctx = _ctx(hours=6)
+    spec = GC.DESpec(popsize=1, maxiter=1)
+    a = GC.de_search([ctx], spec, n_jobs=1, cache=tmp_path, progress=False)
+    b = GC.de_search([ctx], spec, n_jobs=1, cache=tmp_path, progress=False)  # from the cache
+    assert a["values"] == b["values"] and len(list((tmp_path / "calibration_de").iterdir())) == 1
+    c = GC.de_search([ctx], spec, n_jobs=1, cache=tmp_path / "other", progress=False)
+    assert c["values"] == pytest.approx(a["values"])
+    assert a["nfev"] >= 12 and np.isfinite(a["penalised_scoring_J"])

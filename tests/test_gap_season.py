@@ -1,0 +1,79 @@
+"""Season-wide windows, the diagnosis cache and the transfer folds (glaudit.gap.season)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from glaudit.gap import season as S
+
+
+def listing(days_by_team: dict) -> pd.DataFrame:
+    rows = []
+    for (source, team), days in days_by_team.items():
+        for d in days:
+            for policy in ("impute", "exclude"):
+                rows.append({"id": f"{source}/{team}/d{d:03d}/{policy}", "source": source,
+                             "team": team, "policy": policy, "start_day": d})
+    return pd.DataFrame(rows)
+
+
+def test_windows_span_each_trace():
+    df = listing({("agc2", "Reference"): range(1, 60), ("agc1", "A"): range(1, 41),
+                  ("agc4", "T"): [5], ("agc3-exp1", "R"): [3, 9]})
+    w = S.windows(df, S.SeasonSpec())
+    assert (w["policy"] == "impute").all()
+    agc2 = w[w["source"] == "agc2"]["start_day"].tolist()
+    assert agc2 == [1, 15, 29, 43, 57]  # every 14 days over the trace
+    assert w[w["team"] == "A"]["start_day"].tolist() == [1, 21, 40]  # early, middle, late
+    assert w[w["team"] == "A"]["position"].tolist() == ["early", "middle", "late"]
+    assert w[w["team"] == "T"]["position"].tolist() == ["middle"]
+    assert w[w["team"] == "R"]["start_day"].tolist() == [3, 9]
+
+
+def test_windows_skip_gaps_in_a_dense_trace():
+    df = listing({("agc2", "Reference"): [1, 2, 3, 40, 41]})
+    assert S.windows(df)["start_day"].tolist() == [1, 40]  # no window picked twice
+
+
+def test_diagnosis_is_cached_by_data_settings_and_code(tmp_path, monkeypatch):
+    from tests.test_replay import _ctx
+
+    calls = []
+
+    def fake(ctx, settings, progress=False):
+        calls.append(ctx.id)
+        return {"context": ctx.id, "value": np.float64(1.5)}
+
+    monkeypatch.setattr(S, "diagnose", fake)
+    ctx = _ctx(hours=6)
+    a = S.diagnose_window(ctx, cache=tmp_path)
+    b = S.diagnose_window(ctx, cache=tmp_path)
+    assert a == b == {"context": ctx.id, "value": 1.5} and calls == [ctx.id]
+    files = list((tmp_path / "diagnoses").glob("*.json"))
+    assert len(files) == 1 and json.loads(files[0].read_text())["value"] == 1.5
+    other = _ctx(hours=6, t_pipe=50.0)  # other data: another entry
+    S.diagnose_window(other, cache=tmp_path)
+    assert len(calls) == 2
+    S.diagnose_window(ctx, S.Settings(seed=3), cache=tmp_path)  # other settings: another entry
+    assert len(calls) == 3
+
+
+def test_transfer_folds_fit_on_other_windows_only():
+    ids = [f"agc2/Reference/d{d:03d}/impute" for d in (1, 15, 29, 43, 57)]
+    rows = pd.DataFrame({"context": ids, "source": "agc2", "team": "Reference",
+                         "start": [str(i) for i in range(5)], "inputs": "reproduced"})
+    rows.loc[4, "inputs"] = "heating not logged (boiler off)"
+    diags = {c: {"selected": [{"effect": "leakage", "magnitude": 1e-4}]} for c in ids}
+    diags[ids[0]]["selected"].append({"effect": "sensor_offset_t", "magnitude": 1.0})
+    ctxs = {c: c for c in ids}  # stand-ins: the folds only pass them on
+    tasks = S.transfer_tasks(ctxs, rows, diags)
+    assert len(tasks) == 3
+    seen = []
+    for train, test, effects, _, facility, _ in tasks:
+        assert facility == "agc2/Reference" and effects == ["leakage", "sensor_offset_t"]
+        assert not set(train) & set(test) and ids[4] not in train + test
+        seen += test
+    assert sorted(seen) == sorted(ids[:4])  # every reproduced window withheld exactly once
