@@ -69,8 +69,9 @@ def test_transfer_folds_fit_on_other_windows_only():
     diags = {c: {"selected": [{"effect": "leakage", "magnitude": 1e-4}]} for c in ids}
     diags[ids[0]]["selected"].append({"effect": "sensor_offset_t", "magnitude": 1.0})
     ctxs = {c: c for c in ids}  # stand-ins: the folds only pass them on
-    tasks = S.transfer_tasks(ctxs, rows, diags)
+    tasks = S.transfer_tasks(ctxs, rows, diags, max_folds=3)
     assert len(tasks) == 3
+    assert len(S.transfer_tasks(ctxs, rows, diags)) == 2  # two folds by default
     seen = []
     for train, test, effects, _, facility, _ in tasks:
         assert facility == "agc2/Reference" and effects == ["leakage", "sensor_offset_t"]

@@ -233,7 +233,7 @@ def _fold(task) -> list[dict]:
 
 
 def transfer_tasks(contexts: dict[str, Context], rows: pd.DataFrame, diags: dict,
-                   settings: Settings = Settings(), max_folds: int = 3) -> list[tuple]:
+                   settings: Settings = Settings(), max_folds: int = 2) -> list[tuple]:
     """Fold tasks per facility (edition and team) with at least two windows whose inputs are
     reproduced: the effects selected in any of its windows (most often selected first, at most
     ``settings.max_effects``); windows dealt round-robin into ``min(n, max_folds)`` folds, each
@@ -261,13 +261,15 @@ def transfer_tasks(contexts: dict[str, Context], rows: pd.DataFrame, diags: dict
 
 
 def transfer(contexts: dict[str, Context], rows: pd.DataFrame, diags: dict,
-             settings: Settings = Settings(), *, n_jobs: int | None = None,
+             settings: Settings = Settings(), *, max_folds: int = 2, n_jobs: int | None = None,
              progress: bool = True) -> pd.DataFrame:
     """Cross-window transfer (see module doc), one row per withheld window, with the shrinkage
-    the window's own diagnosis reached beside it."""
+    the window's own diagnosis reached beside it. Two folds by default: windows alternate
+    between them in time, so each is judged on a fit to windows from across the season
+    (measured: a three-window facility costs about 6 min in three folds, half that in two)."""
     from glaudit.executor import parallel_map
 
-    tasks = transfer_tasks(contexts, rows, diags, settings)
+    tasks = transfer_tasks(contexts, rows, diags, settings, max_folds)
     out = [r for rs in parallel_map(_fold, [(t,) for t in tasks], n_jobs=n_jobs,
                                     desc="transfer folds", progress=progress) for r in rs]
     df = pd.DataFrame(out)
