@@ -78,3 +78,16 @@ def test_transfer_folds_fit_on_other_windows_only():
         assert not set(train) & set(test) and ids[4] not in train + test
         seen += test
     assert sorted(seen) == sorted(ids[:4])  # every reproduced window withheld exactly once
+
+
+def test_empty_summaries_keep_their_columns(tmp_path):
+    """A smoke run with one window has no transfer folds and no trend: the tables are empty but
+    keep their columns, so their CSV files read back (the report reads every table)."""
+    rows = pd.DataFrame({"context": ["a"], "source": "agc1", "team": "A", "start": "0",
+                         "inputs": "reproduced", "shrinkage": 0.1, "t_out_mean": 5.0,
+                         "lamp_hours_per_day": 0.0})
+    diags = {"a": {"selected": [], "gap_map": [], "candidates": []}}
+    for df in (S.transfer({}, rows, diags, progress=False), S.seasonal_trend(rows, diags)):
+        assert df.empty and len(df.columns) > 3
+        df.to_csv(tmp_path / "t.csv", index=False)
+        assert list(pd.read_csv(tmp_path / "t.csv").columns) == list(df.columns)

@@ -182,7 +182,11 @@ def _artifact_page(site: Path, aid: str, entries: list[dict], figures_dir: Path,
                 parts.append(f"<p>table <code>{html.escape(name)}</code> is over 1 MB: see the "
                              "repository's tables/ folder.</p>")
                 continue
-            df = pd.read_csv(src)
+            try:
+                df = pd.read_csv(src)
+            except pd.errors.EmptyDataError:  # a table with no columns (nothing to report)
+                parts.append(f"<h2><code>{html.escape(name)}</code></h2><p>empty table</p>")
+                continue
             note = f" (first {MAX_TABLE_ROWS} of {len(df)} rows)" if len(df) > MAX_TABLE_ROWS else ""
             parts.append(f"<h2><code>{html.escape(name)}</code>{note}</h2>"
                          + df.head(MAX_TABLE_ROWS).to_html(index=False, na_rep="", border=0))

@@ -144,9 +144,10 @@ def pooled_gap_map(rows: pd.DataFrame, diags: dict) -> pd.DataFrame:
             recs.append({"source": r["source"], "context": r["context"], "channel": c["channel"],
                          "regime": c["regime"], "share": c["share"], "bias": c["bias"],
                          "first": c is first})
-    df = pd.DataFrame(recs)
+    df = pd.DataFrame(recs, columns=["source", "context", "channel", "regime", "share", "bias",
+                                     "first"])
     if df.empty:
-        return df
+        return df.rename(columns={"share": "mean_share", "bias": "mean_bias"})
     out = df.groupby(["source", "channel", "regime"]).agg(
         windows=("context", "nunique"), mean_share=("share", "mean"),
         mean_bias=("bias", "mean"), ranked_first=("first", "sum")).reset_index()
@@ -260,6 +261,12 @@ def transfer_tasks(contexts: dict[str, Context], rows: pd.DataFrame, diags: dict
     return tasks
 
 
+TRANSFER_COLUMNS = ["facility", "fold", "context", "trained_on", "effects", "magnitudes",
+                    "J_before", "J_after", "shrinkage"]
+TREND_COLUMNS = ["facility", "effect", "driver", "windows", "rho", "p", "magnitude_min",
+                 "magnitude_max"]
+
+
 def transfer(contexts: dict[str, Context], rows: pd.DataFrame, diags: dict,
              settings: Settings = Settings(), *, max_folds: int = 2, n_jobs: int | None = None,
              progress: bool = True) -> pd.DataFrame:
@@ -272,10 +279,9 @@ def transfer(contexts: dict[str, Context], rows: pd.DataFrame, diags: dict,
     tasks = transfer_tasks(contexts, rows, diags, settings, max_folds)
     out = [r for rs in parallel_map(_fold, [(t,) for t in tasks], n_jobs=n_jobs,
                                     desc="transfer folds", progress=progress) for r in rs]
-    df = pd.DataFrame(out)
-    if not df.empty:
-        own = rows.set_index("context")["shrinkage"]
-        df["own_shrinkage"] = df["context"].map(own)
+    df = pd.DataFrame(out, columns=TRANSFER_COLUMNS)
+    own = rows.set_index("context")["shrinkage"]
+    df["own_shrinkage"] = df["context"].map(own)
     return df
 
 
@@ -301,4 +307,4 @@ def seasonal_trend(rows: pd.DataFrame, diags: dict, min_windows: int = 5) -> pd.
                              "windows": len(g), "rho": float(rho), "p": float(p),
                              "magnitude_min": float(np.min(mags)),
                              "magnitude_max": float(np.max(mags))})
-    return pd.DataFrame(recs)
+    return pd.DataFrame(recs, columns=TREND_COLUMNS)
