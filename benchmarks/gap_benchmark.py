@@ -82,7 +82,7 @@ class Case:
     seed: int = 0
 
     def key(self, settings: Settings) -> str:
-        blob = json.dumps({"case": asdict(self), "settings": asdict(settings),
+        blob = json.dumps({"case": asdict(self), "settings": settings.identity(),
                            "code": code_hash()}, sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 

@@ -90,9 +90,9 @@ def test_committed_searches_are_found_under_the_current_key(store):
     p = get_profile("paper").parameters("06_calibration")
     spec = K.SearchSpec(n_candidates=p["n_candidates"], seed=p["search_seed"])
     ids = list(list_contexts(store)["id"])
-    folder = ROOT / "data" / "runs" / "calibration"
+    folder = ROOT / "runs" / "calibration"
     for subset in (ids, [i for i in ids if i.startswith("agc2/")]):
-        assert (folder / f"{K.search_key(subset, spec)}.pkl").is_file()
+        assert (folder / f"{K.search_key(subset, spec)}.json").is_file()
 
 
 def test_search_key_follows_the_code(monkeypatch):

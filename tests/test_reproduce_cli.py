@@ -134,14 +134,14 @@ def test_commit_id_is_dirty_only_for_code_changes(tmp_path):
     def git(*a):
         subprocess.run(["git", *a], cwd=tmp_path, check=True, capture_output=True)
     git("init", "-q")
-    for f in ("src/x.py", "figures/f.png", "tables/t.csv", "data/runs/k/checkpoint.zip"):
+    for f in ("src/x.py", "figures/f.png", "tables/t.csv", "runs/k/checkpoint.zip"):
         (tmp_path / f).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / f).write_text("0")
     git("add", ".")
     git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
     head = reproduce.commit_id(tmp_path)
     assert len(head) == 40
-    for f in ("figures/f.png", "tables/t.csv", "data/runs/k/checkpoint.zip"):
+    for f in ("figures/f.png", "tables/t.csv", "runs/k/checkpoint.zip"):
         (tmp_path / f).write_text("1")
     assert reproduce.commit_id(tmp_path) == head
     (tmp_path / "src/x.py").write_text("1")

@@ -18,6 +18,9 @@ def test_run_writes_cache_and_reuses_it(tmp_path):
     assert {"spec.json", "model.zip", "vecnormalize.pkl", "curve.csv", "trace.csv.gz",
             "result.json"} <= {p.name for p in run.iterdir()}
     assert json.loads((run / "spec.json").read_text())["seed"] == 42
+    record = json.loads((run / "provenance.json").read_text())  # the run cache's record
+    assert record["config"]["key"] == TINY.key() and record["config"]["seed"] == 42
+    assert {"commit", "versions", "command", "created"} <= set(record)
     trace = T.load_trace(TINY, tmp_path)
     assert set(trace["start_day"]) == {120, 180} and len(trace) == 2 * 97  # gl-gym runs N + 1 steps
     assert {"time", "u_rule_co2", "u_res_co2", "co2", "native_reward", "temperature_comfort"} <= set(trace)

@@ -74,11 +74,12 @@ def candidates(spec: SearchSpec = SearchSpec()) -> list[dict]:
     return out
 
 
-def evaluate(overrides: dict | None, contexts: list[Context]) -> pd.DataFrame:
-    """Scoring- and validation-half objectives of one parameter vector on every context."""
+def evaluate(overrides: dict | None, contexts: list[Context], scenario=None) -> pd.DataFrame:
+    """Scoring- and validation-half objectives of one parameter vector on every context
+    (``scenario``: a replay scenario on top, e.g. named gap effects)."""
     rows = []
     for ctx in contexts:
-        res = R.replay(ctx, overrides)
+        res = R.replay(ctx, overrides, scenario)
         row = {"context": ctx.id, "ok": res.ok, "error": res.error}
         for half in ("scoring", "validation"):
             o = R.objective(res, ctx, half)
@@ -108,6 +109,25 @@ class SearchResult:
     @property
     def selected_values(self) -> dict:
         return self.candidates[self.selected]
+
+    def to_json(self) -> dict:
+        """Plain JSON (:mod:`glaudit.runcache` entry payload); :meth:`from_json` inverts it."""
+        from glaudit.runcache import frame_to_json
+
+        return {"default": frame_to_json(self.default),
+                "evaluations": frame_to_json(self.evaluations),
+                "summary": frame_to_json(self.summary), "selected": int(self.selected),
+                "candidates": [{str(i): float(v) for i, v in c.items()} for c in self.candidates],
+                "gate_passed": bool(self.gate_passed)}
+
+    @classmethod
+    def from_json(cls, obj: dict) -> "SearchResult":
+        from glaudit.runcache import frame_from_json
+
+        return cls(frame_from_json(obj["default"]), frame_from_json(obj["evaluations"]),
+                   frame_from_json(obj["summary"]), int(obj["selected"]),
+                   [{int(i): v for i, v in c.items()} for c in obj["candidates"]],
+                   bool(obj["gate_passed"]))
 
 
 def search(contexts: list[Context], spec: SearchSpec = SearchSpec(), n_jobs: int = 2) -> SearchResult:
@@ -202,38 +222,37 @@ SEARCH_CODE = ("replay.py", "integrate.py", "physics.py", "greenlight.py", "cali
                "data/contract.py", "data/teams.py", "data/readers.py", "data/csvio.py")
 
 
-def search_key(ids: list[str], spec: SearchSpec) -> str:
-    import hashlib
-    import json
+def search_config(ids: list[str], spec: SearchSpec) -> dict:
+    """What a search result depends on: the contexts, the spec and the source of
+    :data:`SEARCH_CODE` (the configuration that names its :mod:`glaudit.runcache` entry)."""
     from dataclasses import asdict
 
     from glaudit.provenance import source_fingerprint
 
-    blob = json.dumps({"contexts": list(ids), "spec": asdict(spec), "schema": 3,
-                       "code": source_fingerprint(SEARCH_CODE)}, sort_keys=True)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return {"contexts": list(ids), "spec": asdict(spec), "schema": 4,
+            "code": source_fingerprint(SEARCH_CODE)}
+
+
+def search_key(ids: list[str], spec: SearchSpec) -> str:
+    from glaudit import runcache
+
+    return runcache.key(search_config(ids, spec))
 
 
 def cached_search(store, ids: list[str], spec: SearchSpec = SearchSpec(), *, cache=None,
                   n_jobs: int = 2) -> SearchResult:
     """:func:`search` over the contexts named by ``ids``, cached by (ids, spec, the source of
-    :data:`SEARCH_CODE`) under ``<run cache>/calibration/<hash>.pkl`` so notebooks 05, 06 and 10
-    share one search, and a code change that could alter it makes a new one."""
-    import pickle
-    from pathlib import Path
-
+    :data:`SEARCH_CODE`) as the run-cache entry ``calibration/<hash>.json`` so notebooks 05, 06
+    and 10 share one search, and a code change that could alter it makes a new one."""
+    from glaudit import runcache
     from glaudit.data.contract import load_context
-    from glaudit.paths import run_cache_dir
 
-    folder = Path(cache or run_cache_dir()) / "calibration"
-    target = folder / f"{search_key(ids, spec)}.pkl"
-    if target.is_file():
-        return pickle.loads(target.read_bytes())
+    config = search_config(ids, spec)
+    cached = runcache.load("calibration", config, cache)
+    if cached is not None:
+        return SearchResult.from_json(cached)
     res = search([load_context(store, i) for i in ids], spec, n_jobs=n_jobs)
-    folder.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_suffix(".part")
-    tmp.write_bytes(pickle.dumps(res))
-    tmp.replace(target)
+    runcache.save("calibration", config, res.to_json(), cache)
     return res
 
 

@@ -363,7 +363,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    import os
+    import shlex
+
     a = build_parser().parse_args(argv)
+    # what the run cache records as the command (inherited by the notebooks' kernels)
+    before = os.environ.get("GLAUDIT_COMMAND")
+    os.environ["GLAUDIT_COMMAND"] = shlex.join(["glaudit", *(sys.argv[1:] if argv is None
+                                                              else argv)])
+    try:
+        return _main(a)
+    finally:
+        if before is None:
+            os.environ.pop("GLAUDIT_COMMAND", None)
+        else:
+            os.environ["GLAUDIT_COMMAND"] = before
+
+
+def _main(a) -> int:
+    import os
+
     logging.basicConfig(level=logging.INFO if a.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:
@@ -372,8 +391,6 @@ def main(argv: list[str] | None = None) -> int:
         print("glaudit: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # e.g. `glaudit claims | head`: the reader stopped, not an error
-        import os
-
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except GlauditError as exc:

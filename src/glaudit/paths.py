@@ -23,7 +23,11 @@ def cache_dir() -> Path:
     return Path(pooch.os_cache("glaudit"))
 
 
+RUNS = ROOT / "runs"
+
+
 def run_cache_dir() -> Path:
-    """Content-addressed cache of expensive runs (PPO, calibration): ``$GLAUDIT_RUNS`` or data/runs."""
+    """The run cache (:mod:`glaudit.runcache`: PPO runs, calibration searches, diagnoses):
+    ``$GLAUDIT_RUNS`` or ``runs/`` at the top of the checkout (generated, never inside data/)."""
     env = os.environ.get("GLAUDIT_RUNS")
-    return Path(env).expanduser() if env else DATA / "runs"
+    return Path(env).expanduser() if env else RUNS

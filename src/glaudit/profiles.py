@@ -73,7 +73,7 @@ PROFILES: dict[str, Profile] = {
         description="the preprint's budgets; writes figures/ and tables/",
         writes_repo_outputs=True,
         expected_minutes="about 2 for 00_data and 01; PPO notebooks: about 1.5 h (02/03) and "
-                         "several hours (04, 07) on 2 cores, cached in data/runs",
+                         "several hours (04, 07) on 2 cores, cached in runs/",
         common={"seed": 0},
         notebooks={
             "00_data": {"max_windows": 1, "coverage_freq": "1D"},

@@ -31,7 +31,7 @@ class ReproduceError(GlauditError):
     """A notebook failed; the message names the notebook and the cell."""
 
 
-DIRTY_EXEMPT = ("figures", "tables", "data/runs", "docs", "README.md")
+DIRTY_EXEMPT = ("figures", "tables", "runs", "docs", "README.md")
 
 
 def commit_id(root: Path = paths.ROOT) -> str:
@@ -39,7 +39,7 @@ def commit_id(root: Path = paths.ROOT) -> str:
 
     The outputs themselves (``figures/``, ``tables/``, rewritten by every reproduction; the
     report in ``docs/``; the README, whose results block ``12_claims`` rewrites) and the run
-    cache (``data/runs/``: content-addressed by run spec, with checkpoints that change while
+    cache (``runs/``: content-addressed by run spec, with checkpoints that change while
     runs train) do not count: only changes to what *makes* the outputs do.
     """
     try:

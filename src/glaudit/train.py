@@ -229,7 +229,10 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
                                     "seed": spec.seed, "total_steps": spec.total_steps}
     if (run / "continued_from.json").is_file():
         out["continued_from"] = json.loads((run / "continued_from.json").read_text())["key"]
-    _write_json(result, out)
+    from glaudit import runcache
+
+    runcache.save_run_record(run, {"name": spec.name, "key": spec.key(), **asdict(spec)})
+    _write_json(result, out)  # last: result.json marks the run finished
     for p in (ck_model, ck_norm, ck_curve):
         p.unlink(missing_ok=True)
     return out

@@ -38,16 +38,7 @@ GUARD_PENALTY = 10.0  # added to the mean scoring J of a vector that breaks the 
 def evaluate(contexts: list[Context], overrides: dict | None = None,
              effects: dict | None = None) -> pd.DataFrame:
     """:func:`glaudit.calibrate.evaluate` of a parameter vector with named effects on top."""
-    scenario = E.scenario(effects or {})
-    rows = []
-    for ctx in contexts:
-        res = R.replay(ctx, overrides, scenario)
-        row = {"context": ctx.id, "ok": res.ok, "error": res.error}
-        for half in ("scoring", "validation"):
-            o = R.objective(res, ctx, half)
-            row.update({f"{half}_{k}": v for k, v in o.items() if k != "error"})
-        rows.append(row)
-    return pd.DataFrame(rows)
+    return K.evaluate(overrides, contexts, E.scenario(effects or {}))
 
 
 # ----------------------------------------------------------------- differential evolution
@@ -99,35 +90,36 @@ def _chunk(task):
     return [penalised_j(evaluate(contexts, from_unit(z)), default) for z in zs]
 
 
-def de_key(ids: list[str], spec: DESpec) -> str:
+def de_config(ids: list[str], spec: DESpec) -> dict:
+    """What a differential-evolution result depends on (names its run-cache entry)."""
     from glaudit.provenance import source_fingerprint
 
-    blob = json.dumps({"contexts": list(ids), "spec": asdict(spec),
-                       "code": source_fingerprint(K.SEARCH_CODE + ("gap/calibration.py",
-                                                                   "gap/effects.py"))},
-                      sort_keys=True)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return {"contexts": list(ids), "spec": asdict(spec),
+            "code": source_fingerprint(K.SEARCH_CODE + ("gap/calibration.py", "gap/effects.py"))}
+
+
+def de_key(ids: list[str], spec: DESpec) -> str:
+    from glaudit import runcache
+
+    return runcache.key(de_config(ids, spec))
 
 
 def de_search(contexts: list[Context], spec: DESpec = DESpec(), *, n_jobs: int = 2,
               cache: Path | None = None, progress: bool = True) -> dict:
-    """Differential evolution over the twelve parameters (see module doc), cached as JSON under
-    ``<run cache>/calibration_de/<hash>.json`` by the contexts, the spec and the code. Returns
+    """Differential evolution over the twelve parameters (see module doc), cached as the
+    run-cache entry ``calibration_de/<hash>.json`` by the contexts, the spec and the code. Returns
     the best vector (``values``, index → value), its penalised scoring J, the evaluation count
     and the best value per generation."""
     from scipy.optimize import differential_evolution
     from tqdm.auto import tqdm
 
-    from glaudit import provenance
+    from glaudit import runcache
     from glaudit.executor import parallel_map
-    from glaudit.paths import run_cache_dir
-    from glaudit.safeio import atomic_write_text
 
     ids = [c.id for c in contexts]
-    folder = Path(cache or run_cache_dir()) / "calibration_de"
-    target = folder / f"{de_key(ids, spec)}.json"
-    if target.is_file():
-        out = json.loads(target.read_text())
+    config = de_config(ids, spec)
+    out = runcache.load("calibration_de", config, cache)
+    if out is not None:
         out["values"] = {int(k): v for k, v in out["values"].items()}
         return out
     default = K.evaluate(None, contexts)
@@ -157,10 +149,8 @@ def de_search(contexts: list[Context], spec: DESpec = DESpec(), *, n_jobs: int =
                                callback=callback)
     bar.close()
     out = {"values": from_unit(r.x), "penalised_scoring_J": float(r.fun), "nfev": int(r.nfev),
-           "generations": int(r.nit), "history": history, "contexts": ids, "spec": asdict(spec),
-           **provenance.record()}
-    folder.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(target, json.dumps(out, default=str))
+           "generations": int(r.nit), "history": history, "contexts": ids, "spec": asdict(spec)}
+    runcache.save("calibration_de", config, out, cache)
     return out
 
 

@@ -67,7 +67,14 @@ class Settings:
     max_effects: int = 3
     pool: int = 4                 # candidates tried at each forward step
     min_half_hours: int = 12      # valid hourly rows per half and channel
-    n_jobs: int | None = None
+    n_jobs: int | None = None     # how, not what: left out of :meth:`identity`
+
+    def identity(self) -> dict:
+        """The settings a result depends on (all but ``n_jobs``, which changes only how fast it
+        is computed): what cache keys hash."""
+        d = asdict(self)
+        d.pop("n_jobs")
+        return d
 
 
 # ----------------------------------------------------------------- evaluation (in workers)

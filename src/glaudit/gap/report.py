@@ -9,24 +9,10 @@ import numpy as np
 import pandas as pd
 
 from glaudit.gap.cells import J_CHANNELS, SCALES
+from glaudit.runcache import jsonable
 
 LABELS = {"t_air": "air temperature", "rh_air": "relative humidity", "co2_air": "CO$_2$",
           "vp_air": "vapour pressure"}
-
-
-def jsonable(obj):
-    """Plain JSON types; NaN and infinities become null."""
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
 
 
 def gap_map_figure(diag: dict):

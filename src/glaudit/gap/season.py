@@ -7,9 +7,9 @@ the twin benchmark (nothing here is tuned on real data):
    every ``every_days`` days, and ``per_team`` windows (early, middle, late) of every other
    team or compartment, under one missing-data policy.
 2. :func:`diagnose_window` diagnoses one window and keeps its ``diagnosis.json`` under
-   ``data/runs/diagnoses/`` (beside the finished PPO runs and calibration searches, committed)
-   by a hash of the window's data, the settings and the source of the replay and the gap
-   engine, so an interrupted season run resumes and a finished one is not re-run;
+   ``runs/diagnoses/`` (:mod:`glaudit.runcache`, beside the finished PPO runs and calibration
+   searches, committed) by a hash of the window's data, the settings and the source of the
+   replay and the gap engine, so an interrupted season run resumes and a finished one is not re-run;
    :func:`window_row` and :func:`pooled_gap_map` summarise them per window and per edition.
 3. :func:`transfer` tells a facility effect from window noise: the effects selected anywhere
    in a facility are fitted *jointly* on the scoring halves of some of its windows
@@ -17,7 +17,6 @@ the twin benchmark (nothing here is tuned on real data):
 """
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -25,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from glaudit import provenance
+from glaudit import provenance, runcache
 from glaudit.data.contract import Context
 from glaudit.gap import cells as C
 from glaudit.gap import effects as E
@@ -76,29 +75,29 @@ def windows(listing: pd.DataFrame, spec: SeasonSpec = SeasonSpec()) -> pd.DataFr
     return pd.concat(out, ignore_index=True) if out else df.iloc[:0]
 
 
+def cache_config(ctx: Context, settings: Settings) -> dict:
+    """What a window's diagnosis depends on: its data, split, settings and the engine's source
+    (the configuration that names its :mod:`glaudit.runcache` entry)."""
+    return {"context": ctx.id, "data": fingerprint(ctx),
+            "indoor": pd.util.hash_pandas_object(ctx.indoor, index=False).sum().item(),
+            "split": str(ctx.split_time), "settings": settings.identity(),
+            "code": provenance.source_fingerprint(CODE)}
+
+
 def cache_key(ctx: Context, settings: Settings) -> str:
-    blob = json.dumps({"context": ctx.id, "data": fingerprint(ctx), "indoor":
-                       pd.util.hash_pandas_object(ctx.indoor, index=False).sum().item(),
-                       "split": str(ctx.split_time), "settings": asdict(settings),
-                       "code": provenance.source_fingerprint(CODE)}, sort_keys=True, default=str)
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+    return runcache.key(cache_config(ctx, settings))
 
 
 def diagnose_window(ctx: Context, settings: Settings = Settings(), *, cache: Path | None = None,
                     progress: bool = False) -> dict:
-    """``diagnosis.json`` of one window, from the cache when its data, settings and code are
-    unchanged (written atomically)."""
-    from glaudit import paths
-    from glaudit.gap.report import jsonable
-    from glaudit.safeio import atomic_write_text
-
-    folder = Path(cache or paths.run_cache_dir()) / "diagnoses"
-    target = folder / f"{cache_key(ctx, settings)}.json"
-    if target.is_file():
-        return json.loads(target.read_text())
-    diag = jsonable(diagnose(ctx, settings, progress=progress))
-    folder.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(target, json.dumps(diag, default=str))
+    """``diagnosis.json`` of one window, from the run cache (``diagnoses/<key>.json``) when
+    its data, settings and code are unchanged; written there atomically otherwise."""
+    config = cache_config(ctx, settings)
+    cached = runcache.load("diagnoses", config, cache)
+    if cached is not None:
+        return cached
+    diag = runcache.jsonable(diagnose(ctx, settings, progress=progress))
+    runcache.save("diagnoses", config, diag, cache)
     return diag
 
 

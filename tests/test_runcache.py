@@ -1,0 +1,120 @@
+"""The one cache layer (glaudit.runcache): keys, records, atomic JSON entries, and the
+committed entries found under the keys of the current code."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from glaudit import paths, runcache
+from glaudit.errors import ConfigError
+
+
+def _strict(text: str):
+    """Parse as standard JSON (no NaN / Infinity tokens)."""
+    def refuse(token):
+        raise ValueError(f"non-standard JSON token {token}")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_save_then_load_returns_the_payload_and_records_its_provenance(tmp_path, monkeypatch):
+    monkeypatch.setenv("GLAUDIT_COMMAND", "glaudit reproduce --profile smoke")
+    config = {"contexts": ["a/b/d001/impute"], "spec": {"seed": 3}, "code": "abc"}
+    assert runcache.load("kind", config, tmp_path) is None
+    path = runcache.save("kind", config, {"x": 1.5, "gap": float("nan"), "n": np.int64(2)},
+                         tmp_path)
+    assert path == tmp_path / "kind" / f"{runcache.key(config)}.json"
+    assert runcache.load("kind", config, tmp_path) == {"x": 1.5, "gap": None, "n": 2}
+    body = _strict(path.read_text())  # standard JSON: NaN is written as null
+    rec = body[runcache.RECORD]
+    assert rec["config"] == config and rec["command"] == "glaudit reproduce --profile smoke"
+    assert {"commit", "versions", "created"} <= set(rec) and "numpy" in rec["versions"]
+    assert runcache.entry_record("kind", config, tmp_path) == rec
+    assert [p.name for p in path.parent.iterdir()] == [path.name]  # no temporary left behind
+
+
+def test_the_key_follows_every_field_of_the_configuration():
+    base = {"a": 1, "b": [1, 2], "code": "x"}
+    assert runcache.key(base) == runcache.key(dict(reversed(list(base.items()))))
+    for changed in ({**base, "a": 2}, {**base, "b": [2, 1]}, {**base, "code": "y"}):
+        assert runcache.key(changed) != runcache.key(base)
+
+
+def test_a_corrupt_entry_is_refused_naming_the_file(tmp_path):
+    config = {"k": 1}
+    target = runcache.path("kind", config, tmp_path)
+    target.parent.mkdir(parents=True)
+    target.write_text('{"truncated": ')
+    with pytest.raises(ConfigError, match=target.name):
+        runcache.load("kind", config, tmp_path)
+    assert target.read_text() == '{"truncated": '  # nothing overwritten
+
+
+def test_the_record_field_is_reserved(tmp_path):
+    with pytest.raises(ValueError, match=runcache.RECORD):
+        runcache.save("kind", {"k": 1}, {runcache.RECORD: 1}, tmp_path)
+
+
+def test_frames_round_trip_exactly_through_json():
+    df = pd.DataFrame({"context": ["a", "b", "c"], "ok": [True, False, True],
+                       "error": ["", "solver", ""], "J": [1 / 3, np.nan, 2.0 ** -40],
+                       "candidate": np.array([0, 1, 2], dtype="int64")})
+    back = runcache.frame_from_json(json.loads(json.dumps(runcache.frame_to_json(df))))
+    pd.testing.assert_frame_equal(back, df, check_exact=True)
+
+
+def test_a_search_result_round_trips_through_its_json_payload():
+    from glaudit import calibrate as K
+
+    f = pd.DataFrame({"context": ["a"], "ok": [True], "scoring_J": [0.1 + 0.2]})
+    res = K.SearchResult(f, f.assign(candidate=0), pd.DataFrame({"candidate": [0]}), 0,
+                         [{46: 30.0, 108: 3900.0}], gate_passed=False)
+    back = K.SearchResult.from_json(json.loads(json.dumps(res.to_json())))
+    pd.testing.assert_frame_equal(back.evaluations, res.evaluations, check_exact=True)
+    assert back.candidates == res.candidates and back.selected == 0 and not back.gate_passed
+
+
+def test_the_cli_records_its_command_line_and_restores_the_environment(monkeypatch, capsys):
+    import os
+
+    from glaudit import cli
+
+    monkeypatch.delenv("GLAUDIT_COMMAND", raising=False)
+    seen = {}
+    monkeypatch.setattr(cli, "_main", lambda a: seen.setdefault("cmd", os.environ["GLAUDIT_COMMAND"]) and 0)
+    cli.main(["effects", "--json"])
+    assert seen["cmd"] == "glaudit effects --json" and "GLAUDIT_COMMAND" not in os.environ
+
+
+COMMITTED = paths.ROOT / "runs"
+
+
+@pytest.mark.parametrize("kind", ["calibration", "calibration_de", "diagnoses"])
+def test_committed_entries_are_named_by_their_recorded_configuration(kind):
+    files = sorted((COMMITTED / kind).glob("*.json"))
+    assert files, f"no committed {kind} entries"
+    for f in files:
+        rec = _strict(f.read_text())[runcache.RECORD]
+        assert runcache.key(rec["config"]) == f.stem, f
+        assert rec["command"].startswith("glaudit ") and rec["commit"], f
+
+
+def test_committed_diagnoses_and_searches_are_current():
+    """The committed diagnoses and differential-evolution searches were made by the code of
+    today (their recorded source fingerprints are the current ones), with the paper
+    profile's settings, so notebook 11 finds them under the keys it computes."""
+    from glaudit import calibrate as K
+    from glaudit.gap import season as S
+    from glaudit.gap.diagnose import Settings
+    from glaudit.provenance import source_fingerprint
+
+    want = source_fingerprint(S.CODE)
+    for f in (COMMITTED / "diagnoses").glob("*.json"):
+        cfg = json.loads(f.read_text())[runcache.RECORD]["config"]
+        assert cfg["code"] == want, f
+        assert cfg["settings"] == json.loads(json.dumps(Settings().identity())), f
+    want = source_fingerprint(K.SEARCH_CODE + ("gap/calibration.py", "gap/effects.py"))
+    for f in (COMMITTED / "calibration_de").glob("*.json"):
+        assert json.loads(f.read_text())[runcache.RECORD]["config"]["code"] == want, f
