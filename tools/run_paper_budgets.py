@@ -22,7 +22,7 @@ continues from each run's last 50k-step checkpoint.
 import argparse
 import json
 
-from glaudit import audit, paths, sim
+from glaudit import experiments as X, paths
 from glaudit.profiles import get_profile
 from glaudit.train import run_state, run_sweep
 
@@ -31,28 +31,18 @@ PRIORITY = ("02", "10", "10-1M", "07", "04", "04-S3")
 
 
 def queue() -> list[tuple[str, object]]:
+    """Every paper-profile run as (phase, spec), from :mod:`glaudit.experiments` (the specs
+    the notebooks build), deduplicated in the order listed."""
     prof = get_profile("paper")
-    out = []
-    p = prof.parameters("02_learnability")
-    out += [("02", audit.base_spec(p, cfg, s)) for s in p["seeds"] for cfg in sim.CONFIGS]
-    p = prof.parameters("07_actuation_sweep")
-    out += [("07", audit.base_spec(p, "scalar_tomato", s)) for s in p["seeds"]]
-    out += [("07", audit.with_weight(audit.base_spec(p, "component_tomato", s),
-                                     "actuation_proxy", w))
-            for w in p["proxy_weights"] for s in p["seeds"]]
-    p = prof.parameters("04_ablation")
-    groups = audit.ablation_specs(p, p["seeds"], p["pairs_of"])
-    out += [("04-S3" if "+" in name else "04", s) for name, g in groups.items() for s in g]
+    out = [("02", s) for s in X.all_runs("02_learnability", prof.parameters("02_learnability"))]
+    out += [("07", s) for s in X.all_runs("07_actuation_sweep",
+                                          prof.parameters("07_actuation_sweep"))]
+    for name, group in X.ablation_runs(prof.parameters("04_ablation")).items():
+        out += [("04-S3" if "+" in name else "04", s) for s in group]
     p = prof.parameters("10_calibrated_ppo")
-    from glaudit import calibrate
-    from glaudit.data.store import open_store
-
-    _, res = calibrate.profile_search(open_store(), p["contexts"], p["n_candidates"],
-                                      p["search_seed"], n_jobs=p["n_jobs"])
-    cand = tuple(sorted(res.selected_values.items()))
-    for phase, steps in (("10", p["total_steps"]), ("10-1M", p["total_steps_long"])):
-        out += [(phase, audit.base_spec(p, cfg, s, total_steps=steps, params=cand))
-                for s in p["seeds"] for cfg in ("scalar_tomato", "component_tomato")]
+    cand, _ = X.calibration_candidate(p)
+    out += [("10", s) for s in X.calibrated_runs(p, cand)]
+    out += [("10-1M", s) for s in X.calibrated_runs(p, cand, p["total_steps_long"])]
     seen, unique = set(), []
     for phase, s in out:
         if s.key() not in seen:

@@ -25,6 +25,26 @@ def vapour_pressure(t_c, rh_pct):
     return rh_pct / 100.0 * saturation_vapour_pressure(t_c)
 
 
+#: Magnus coefficients (Pa, -, °C) and gas constant (J mol-1 K-1) with which the AGC4 readers
+#: turn the logged humidity deficit into RH (:func:`saturation_abs_humidity`): GreenLight's
+#: prefactor with the exponent of the preprint's eq. 3, and R = 8.314. Kept as the data layer
+#: has always converted: GreenLight's curve (:func:`saturation_vapour_pressure`, R_GAS)
+#: instead changes AGC4 Trigger RH by 0.09 pp on average and 0.35 pp at most (measured), and
+#: would re-key every search, diagnosis and benchmark case that reads AGC4.
+AGC4_MAGNUS = (610.78, 17.27, 237.3)
+AGC4_R = 8.314
+M_WATER = 0.018015   # kg mol-1
+
+
+def saturation_abs_humidity(t_c):
+    """Saturated absolute humidity of air (g m-3) at ``t_c`` (°C), with the coefficients of
+    :data:`AGC4_MAGNUS` (the AGC4 humidity-deficit conversion)."""
+    a, b, c = AGC4_MAGNUS
+    t_c = np.asarray(t_c, dtype=float)
+    e_s = a * np.exp(b * t_c / (t_c + c))  # Pa
+    return 1000.0 * e_s * M_WATER / (AGC4_R * (t_c + 273.15))
+
+
 def ppm_to_mg(t_c, ppm):
     """CO2 mole fraction (ppm) to density (mg m-3) at air temperature ``t_c`` (°C)."""
     return 1e6 * P_ATM * M_CO2 * ppm * 1e-6 / (R_GAS * (t_c + 273.15))

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from glaudit import physics
 from glaudit.data import csvio
 from glaudit.data.registry import files_of
 from glaudit.data.store import DataStore
@@ -431,13 +432,6 @@ AGC4_WEATHER_MAP = {
 }
 
 
-def saturation_abs_humidity(t_c):
-    """Saturated absolute humidity of air in g m-3 at ``t_c`` °C (Magnus formula)."""
-    t_c = np.asarray(t_c, dtype=float)
-    e_s = 610.78 * np.exp(17.27 * t_c / (t_c + 237.3))  # Pa
-    return 1000.0 * e_s * 0.018015 / (8.314 * (t_c + 273.15))
-
-
 def _agc4_compartment_path(store: DataStore, team: str) -> str | None:
     for rel in (f"agc4/{team}.csv", f"agc4/{team.lower()}.csv"):
         if store.has(rel):
@@ -464,7 +458,7 @@ def agc4_compartment(store: DataStore, team: str) -> pd.DataFrame:
     df = csvio.finish_time_index(df, t, path)
     df = _canonical(df, AGC4_COMPARTMENT)
     if "rh_air" not in df and "hum_def" in df:
-        sat = saturation_abs_humidity(df["t_air"])
+        sat = physics.saturation_abs_humidity(df["t_air"])
         df["rh_air"] = 100.0 * (1.0 - df["hum_def"] / sat)
         df.attrs["units"]["rh_air"] = "% (derived from hum_def and t_air)"
         df.attrs["repairs"]["rh_air_derived_from_hum_def"] = int(df["rh_air"].notna().sum())
