@@ -53,3 +53,18 @@ def test_de_search_is_cached_and_deterministic(tmp_path):
     c = GC.de_search([ctx], spec, n_jobs=1, cache=tmp_path / "other", progress=False)
     assert c["values"] == pytest.approx(a["values"])
     assert a["nfev"] >= 12 and np.isfinite(a["penalised_scoring_J"])
+
+
+def test_guard_breakdown_names_the_effect_and_context_that_break_the_guard():
+    from tests.test_replay import _ctx
+
+    ctx = _ctx(hours=6)
+    default = GC.evaluate([ctx])
+    t = GC.guard_breakdown([ctx], default, {"sensor_offset_t": -3.0, "outdoor_co2": 10.0})
+    assert list(t.effects) == ["sensor_offset_t", "outdoor_co2", "all together"]
+    by = t.set_index("effects")
+    # this synthetic context is simulated too cold already: a −3 °C offset worsens it past 1 °C
+    assert by.loc["sensor_offset_t", "worst_T_rmse_increase"] > 1.0
+    assert by.loc["sensor_offset_t", "guard_breaking_contexts"] == ctx.id
+    assert by.loc["outdoor_co2", "guard_breaking_contexts"] == "-"
+    assert by.loc["all together", "guard_breaking_contexts"] == ctx.id

@@ -169,3 +169,30 @@ def variant_row(name: str, how: str, default: pd.DataFrame, frame: pd.DataFrame)
             "mean_scoring_J": float(c["scoring_J"].mean()),
             "guard": "holds" if g.guard_passed else "fails",
             "gate": "passes" if g.passed else "fails", "gate_reason": g.reason}
+
+
+def guard_breakdown(contexts: list[Context], default: pd.DataFrame, effect_values: dict
+                    ) -> pd.DataFrame:
+    """Why the effect-informed simulator passes or fails the gate: every selected effect
+    alone at its jointly fitted magnitude, then all together, judged on the validation halves
+    against default GreenLight. Per row: contexts improved, mean ΔJ, the worst temperature-RMSE
+    increase (°C) and its context, and every context that breaks the 1 °C guard."""
+    d = default.set_index("context")
+    rows = []
+    parts = [({k: v}, k) for k, v in effect_values.items()]
+    if len(effect_values) > 1:
+        parts.append((dict(effect_values), "all together"))
+    for values, label in parts:
+        c = evaluate(contexts, None, values).set_index("context").reindex(d.index)
+        worse = c["validation_rmse_t"] - d["validation_rmse_t"]
+        broken = ~K.guard(default, c.reset_index()).to_numpy()
+        rows.append({"effects": label,
+                     "magnitudes": "; ".join(f"{k} = {v:.4g} {E.get(k).units}"
+                                             for k, v in values.items()),
+                     "contexts": len(d),
+                     "improved": int((d["validation_J"] - c["validation_J"] > 0).sum()),
+                     "mean_delta_J": float((d["validation_J"] - c["validation_J"]).mean()),
+                     "worst_T_rmse_increase": float(worse.max()),
+                     "worst_context": str(worse.idxmax()),
+                     "guard_breaking_contexts": "; ".join(d.index[broken]) or "-"})
+    return pd.DataFrame(rows)
