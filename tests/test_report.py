@@ -58,6 +58,28 @@ def test_report_refuses_to_overwrite_without_force(site, tmp_path):
                      root / "smoke" / "tables", out, log=lambda *_: None)
 
 
+def test_an_update_keeps_the_pages_of_notebooks_not_re_executed(site, tmp_path):
+    """One re-executed notebook updates the site; the other notebooks' pages are carried over
+    and marked as pages of an earlier build."""
+    out, root = site
+    earlier = tmp_path / "earlier"
+    shutil.copytree(out, earlier)
+    only = tmp_path / "only"
+    only.mkdir()
+    shutil.copy(root / "smoke" / "notebooks" / "01_components.ipynb", only)
+    for stem in ("00_data", "01_components"):
+        (earlier / "notebooks" / f"{stem}.html").write_text("<p>the earlier page</p>")
+    report.build(only, root / "smoke" / "figures", root / "smoke" / "tables", earlier,
+                 force=True, keep=earlier, scrub=[str(root)], log=lambda *_: None)
+    pages = {p.stem for p in (earlier / "notebooks").glob("*.html")}
+    assert pages == {p.stem for p in (out / "notebooks").glob("*.html")}
+    assert (earlier / "notebooks" / "00_data.html").read_text() == "<p>the earlier page</p>"
+    rebuilt = (earlier / "notebooks" / "01_components.html").read_text()
+    assert "the earlier page" not in rebuilt and "notebook" in rebuilt
+    index = (earlier / "index.html").read_text()
+    assert index.count("Page of an earlier build") == len(pages) - 1
+
+
 def test_every_page_loads_without_console_errors_and_every_image_shows(site):
     chrome, driver_path = _browser_paths()
     from selenium import webdriver

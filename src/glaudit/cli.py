@@ -180,7 +180,7 @@ def cmd_claims(a) -> int:
 def cmd_report(a) -> int:
     from glaudit import report
 
-    out = report.site_for(a.profile, a.out, force=a.force)
+    out = report.site_for(a.profile, a.out, force=a.force, update=a.update)
     print(f"report: {out / 'index.html'}")
     return 0
 
@@ -304,6 +304,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", help="target folder (default: docs/ for paper, "
                     "build/<profile>/report otherwise)")
     rp.add_argument("--force", action="store_true", help="replace a non-empty --out")
+    rp.add_argument("--update", action="store_true", help="keep the existing site's pages of "
+                    "notebooks not executed in build/<profile>/notebooks (artifacts and claims "
+                    "are rebuilt)")
     rp.set_defaults(func=cmd_report)
 
     tw = sub.add_parser("twin", help="a synthetic log of a real context with known effects, "

@@ -109,9 +109,16 @@ def _verdict_class(v: str) -> str:
 
 
 def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *,
-          force: bool = False, scrub: list[str] | None = None, log=print) -> Path:
+          force: bool = False, scrub: list[str] | None = None, keep: Path | None = None,
+          log=print) -> Path:
     """Build the site from executed notebooks (``*.ipynb`` in ``notebooks_dir``) and the
-    figures and tables they registered; returns ``out``."""
+    figures and tables they registered; returns ``out``.
+
+    ``keep``: an earlier site whose page of a notebook *not* executed here is carried over
+    (its title and question read from the source notebook in ``notebooks/``), marked in the
+    index as a page of an earlier build; so one re-executed notebook updates the site without
+    re-running the others (the PPO notebooks take hours). Artifact pages and claims are always
+    rebuilt from the current figures and tables."""
     import nbformat
     from nbconvert import HTMLExporter
 
@@ -142,14 +149,27 @@ def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *
         (site / "artifacts").mkdir()
         (site / "figures").mkdir()
         rows = []
-        for nb_path in executed:
+        pages = {p.stem: p for p in executed}
+        if keep is not None:
+            for src in sorted(paths.NOTEBOOKS.glob("*.ipynb")):
+                old_page = Path(keep) / "notebooks" / f"{src.stem}.html"
+                if src.stem not in pages and old_page.is_file():
+                    pages[src.stem] = old_page
+        for stem, nb_path in sorted(pages.items()):
+            mine = sorted({e["id"] for e in entries if e["notebook"] == stem})
+            if nb_path.suffix == ".html":  # carried over from the earlier site
+                shutil.copyfile(nb_path, site / "notebooks" / nb_path.name)
+                title, question = _question(nbformat.read(paths.NOTEBOOKS / f"{stem}.ipynb",
+                                                          as_version=4))
+                rows.append((stem, title, question + " *(Page of an earlier build: this "
+                             "notebook was not re-executed for this one.)*", mine))
+                log(f"report: {stem} (page kept from {keep})")
+                continue
             nb = nbformat.read(nb_path, as_version=4)
-            stem = nb_path.stem
             title, question = _question(nb)
             body, _ = exporter.from_notebook_node(_scrub_notebook(nb, prefixes))
             body = _page(f"{stem} — {title}", f"<div class='notebook'>{body}</div>", depth=1)
             (site / "notebooks" / f"{stem}.html").write_text(body)
-            mine = sorted({e["id"] for e in entries if e["notebook"] == stem})
             rows.append((stem, title, question, mine))
             log(f"report: {stem}")
         by_id: dict[str, list[dict]] = {}
@@ -203,11 +223,12 @@ def _markdown(text: str) -> str:
     return mistune.html(text)
 
 
-def site_for(profile_name: str, out: Path | None = None, *, force: bool = False, log=print
-             ) -> Path:
+def site_for(profile_name: str, out: Path | None = None, *, force: bool = False,
+             update: bool = False, log=print) -> Path:
     """Build the site of a profile from its executed notebooks (``build/<profile>/notebooks``)
     and outputs; the default target is ``docs/`` for ``paper`` and ``build/<profile>/report``
-    otherwise (a default target is replaced without ``force``: it only ever holds a site)."""
+    otherwise (a default target is replaced without ``force``: it only ever holds a site).
+    ``update``: keep the target's pages of notebooks not executed (see :func:`build`)."""
     from glaudit.profiles import get_profile
     from glaudit.reproduce import output_dirs
 
@@ -217,7 +238,8 @@ def site_for(profile_name: str, out: Path | None = None, *, force: bool = False,
         paths.BUILD / profile.name / "report"
     target = Path(out) if out else default
     return build(paths.BUILD / profile.name / "notebooks", figures, tables, target,
-                 force=force or out is None, log=log)
+                 force=force or out is None or update,
+                 keep=target if update and target.is_dir() else None, log=log)
 
 
 def _claims_table(c: pd.DataFrame) -> str:
