@@ -18,8 +18,6 @@ Every variant is then judged on the validation halves it was not fitted on.
 """
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -28,7 +26,6 @@ import pandas as pd
 
 from glaudit import calibrate as K
 from glaudit import gates
-from glaudit import replay as R
 from glaudit.data.contract import Context
 from glaudit.gap import effects as E
 

@@ -18,7 +18,7 @@ the twin benchmark (nothing here is tuned on real data):
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
