@@ -31,7 +31,6 @@ after the reported run showed AGC4 windows in which several withheld effects lea
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import time
 from dataclasses import asdict, dataclass
@@ -40,7 +39,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from glaudit import paths
+from glaudit import paths, runcache
 from glaudit import replay as R
 from glaudit.data.contract import load_context
 from glaudit.data.store import open_store
@@ -48,6 +47,7 @@ from glaudit.gap import cells as C
 from glaudit.gap import effects as E
 from glaudit.gap.diagnose import Settings, diagnose
 from glaudit.gap.twin import make_twin
+from glaudit.safeio import atomic_write_text
 
 TUNING_CONTEXTS = ("agc3-exp1/Reference/d001/impute",)
 REPORTED_CONTEXTS = ("agc2/Reference/d001/impute", "agc4/Trigger/d001/impute")
@@ -82,9 +82,8 @@ class Case:
     seed: int = 0
 
     def key(self, settings: Settings) -> str:
-        blob = json.dumps({"case": asdict(self), "settings": settings.identity(),
-                           "code": code_hash()}, sort_keys=True, default=str)
-        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+        return runcache.key({"case": asdict(self), "settings": settings.identity(),
+                             "code": code_hash()})
 
     @property
     def label(self) -> str:
@@ -198,10 +197,7 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
            "heldout_J_before": j_before, "J_noise": diag["noise"]["J_noise"],
            "any_supported": any(c["supported"] for c in diag["candidates"]),
            "top_candidate": diag["candidates"][0]["effect"], "seconds": seconds}
-    cache.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_suffix(".part")
-    tmp.write_text(json.dumps(row, indent=1, default=float) + "\n")
-    tmp.replace(target)
+    atomic_write_text(target, json.dumps(row, indent=1, default=float) + "\n")
     return row
 
 

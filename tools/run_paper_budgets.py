@@ -41,8 +41,8 @@ def queue() -> list[tuple[str, object]]:
         out += [("04-S3" if "+" in name else "04", s) for s in group]
     p = prof.parameters("10_calibrated_ppo")
     cand, _ = X.calibration_candidate(p)
-    out += [("10", s) for s in X.calibrated_runs(p, cand)]
-    out += [("10-1M", s) for s in X.calibrated_runs(p, cand, p["total_steps_long"])]
+    runs = X.calibrated_ppo_runs(p, cand)
+    out += [("10", s) for s in runs["S8"]] + [("10-1M", s) for s in runs["S9"]]
     seen, unique = set(), []
     for phase, s in out:
         if s.key() not in seen:

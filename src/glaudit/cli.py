@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
+import shlex
 import sys
 
 from glaudit.errors import GlauditError
@@ -213,8 +215,6 @@ def cmd_diagnose(a) -> int:
     else:
         ctx, source, inputs = _load_one_context(a), None, []
     if a.scheduler:
-        import os
-
         from glaudit.executor import SCHEDULER_ENV
         os.environ[SCHEDULER_ENV] = a.scheduler
     with output_directory(a.out, force=a.force, inputs=inputs) as tmp:
@@ -233,8 +233,6 @@ def cmd_diagnose(a) -> int:
 
 
 def cmd_reproduce(a) -> int:
-    import os
-
     from glaudit.reproduce import run
     from glaudit.executor import SCHEDULER_ENV
 
@@ -366,9 +364,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import os
-    import shlex
-
     a = build_parser().parse_args(argv)
     # what the run cache records as the command (inherited by the notebooks' kernels)
     before = os.environ.get("GLAUDIT_COMMAND")
@@ -384,8 +379,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(a) -> int:
-    import os
-
     logging.basicConfig(level=logging.INFO if a.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:

@@ -46,7 +46,7 @@ DAG: dict[str, Step] = {s.notebook: s for s in (
     Step("08_agc_scoring", ("AGC files",)),
     Step("09_rule_fidelity", ("calibration",), ("02_learnability", "10_calibrated_ppo"),
          runs="rule_fidelity_runs"),
-    Step("10_calibrated_ppo", ("calibration",), runs="calibrated_runs"),
+    Step("10_calibrated_ppo", ("calibration",), runs="calibrated_ppo_runs"),
     Step("11_sim2real_gap", ("AGC files", "diagnoses", "calibration", "calibration_de")),
     Step("12_claims", (), ("tables of every notebook above",)),
 )}
@@ -117,6 +117,13 @@ def calibrated_runs(p: dict, candidate: tuple, total_steps: int | None = None
             for s in p["seeds"] for cfg in COMPARED.values()]
 
 
+def calibrated_ppo_runs(p: dict, candidate: tuple) -> dict[str, list[RunSpec]]:
+    """``10``: :func:`calibrated_runs` at the notebook's budget (``S8``) and at
+    ``total_steps_long`` (the ``S9`` budget check)."""
+    return {"S8": calibrated_runs(p, candidate),
+            "S9": calibrated_runs(p, candidate, p["total_steps_long"])}
+
+
 def rule_fidelity_runs(p: dict, candidate: tuple
                        ) -> tuple[dict[tuple[str, int], RunSpec], dict[tuple[str, int], RunSpec]]:
     """``09``: the ``02`` runs (default simulator) and the ``10`` runs (calibrated), keyed
@@ -129,18 +136,20 @@ def rule_fidelity_runs(p: dict, candidate: tuple
     return default, calibrated
 
 
+def _flat(found) -> list[RunSpec]:
+    """The run specs in what a run function returns (specs in dicts, lists and tuples)."""
+    if isinstance(found, RunSpec):
+        return [found]
+    items = found.values() if isinstance(found, dict) else found
+    return [s for item in items for s in _flat(item)]
+
+
 def all_runs(notebook: str, p: dict, candidate: tuple | None = None) -> list[RunSpec]:
-    """Every PPO run a notebook trains or reads, flat and without repeats (in order)."""
+    """Every PPO run a notebook trains or reads, flat and without repeats (in order); the
+    notebooks that read the calibration (its ``inputs``) get the shared ``candidate``."""
     step = DAG[notebook]
     if not step.runs:
         return []
-    if notebook == "10_calibrated_ppo":
-        specs = calibrated_runs(p, candidate) + calibrated_runs(p, candidate,
-                                                                p["total_steps_long"])
-    elif notebook == "09_rule_fidelity":
-        d, c = rule_fidelity_runs(p, candidate)
-        specs = [*d.values(), *c.values()]
-    else:
-        found = globals()[step.runs](p)
-        specs = [s for v in found.values() for s in (v if isinstance(v, list) else [v])]
-    return list(dict.fromkeys(specs))
+    fn = globals()[step.runs]
+    found = fn(p, candidate) if "calibration" in step.inputs else fn(p)
+    return list(dict.fromkeys(_flat(found)))

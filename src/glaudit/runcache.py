@@ -82,17 +82,22 @@ def jsonable(obj):
     return obj
 
 
-def load(kind: str, config: dict, cache: Path | str | None = None) -> dict | None:
-    """The payload cached for ``config`` (without its record), or ``None``. A file that is not
-    valid JSON is refused, naming it, rather than silently recomputed over."""
-    target = path(kind, config, cache)
-    if not target.is_file():
-        return None
+def _read(target: Path) -> dict:
+    """An entry's JSON; a file that is not valid JSON is refused, naming it, rather than
+    silently recomputed over."""
     try:
-        payload = json.loads(target.read_text())
+        return json.loads(target.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"cache entry {target} is not valid JSON ({exc}); delete it to "
                           "recompute") from None
+
+
+def load(kind: str, config: dict, cache: Path | str | None = None) -> dict | None:
+    """The payload cached for ``config`` (without its record), or ``None``."""
+    target = path(kind, config, cache)
+    if not target.is_file():
+        return None
+    payload = _read(target)
     payload.pop(RECORD, None)
     return payload
 
@@ -100,7 +105,7 @@ def load(kind: str, config: dict, cache: Path | str | None = None) -> dict | Non
 def entry_record(kind: str, config: dict, cache: Path | str | None = None) -> dict | None:
     """The record stored with a JSON entry (``None`` when absent)."""
     target = path(kind, config, cache)
-    return json.loads(target.read_text()).get(RECORD) if target.is_file() else None
+    return _read(target).get(RECORD) if target.is_file() else None
 
 
 def save(kind: str, config: dict, payload: dict, cache: Path | str | None = None) -> Path:

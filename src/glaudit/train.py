@@ -10,7 +10,6 @@ restarts from its last checkpoint.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -67,7 +66,9 @@ class RunSpec:
         if not d["params"]:
             d.pop("params")  # keys of default-simulator runs stay as they were
         d["schema"] = SCHEMA
-        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+        from glaudit import runcache
+
+        return runcache.key(d)
 
     @property
     def name(self) -> str:
@@ -182,7 +183,8 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
             evaluate_policy(spec, model, norm).to_csv(run / "trace.csv.gz", index=False)
         return json.loads(result.read_text())
     run.mkdir(parents=True, exist_ok=True)
-    _write_json(run / "spec.json", {"name": spec.name, "key": spec.key(), **asdict(spec)})
+    described = {"name": spec.name, "key": spec.key(), **asdict(spec)}
+    _write_json(run / "spec.json", described)
     ck_model, ck_norm, ck_curve = run / "checkpoint.zip", run / "checkpoint_vecnorm.pkl", \
         run / "checkpoint_curve.csv"
     venv = _make_vec(spec)
@@ -231,7 +233,7 @@ def train(spec: RunSpec, cache: Path, *, progress: bool = True) -> dict:
         out["continued_from"] = json.loads((run / "continued_from.json").read_text())["key"]
     from glaudit import runcache
 
-    runcache.save_run_record(run, {"name": spec.name, "key": spec.key(), **asdict(spec)})
+    runcache.save_run_record(run, described)
     _write_json(result, out)  # last: result.json marks the run finished
     for p in (ck_model, ck_norm, ck_curve):
         p.unlink(missing_ok=True)
