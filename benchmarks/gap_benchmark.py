@@ -5,15 +5,19 @@ benchmark reports how often it names the right one, finds the right cell, recove
 magnitude and predicts the shrinkage that the true effect at its true magnitude gives (the
 oracle), and how it behaves on null twins and on twins whose effect lies outside the library.
 
-Split (fixed before the reported run; thresholds of ``glaudit.gap.diagnose.Settings`` were
-set on the tuning cases only):
+Splits (each fixed before it was run; :data:`SPLITS` holds them):
 
 * **tuning**: edition 3 (``agc3-exp1/Reference/d001/impute``): every effect at 0.6 of the way
   from its default to its farther bound, two pairs, three null twins, three out-of-library
-  twins, noise seeds 1000+;
-* **reported**: editions 2 and 4 (``agc2/Reference/d001/impute``,
+  twins, noise seeds 1000+. The thresholds of ``glaudit.gap.diagnose.Settings`` were set here.
+* **development**: editions 2 and 4 (``agc2/Reference/d001/impute``,
   ``agc4/Trigger/d001/impute``): every effect at 0.4 and 0.8 on both, three pairs, three null
-  and three out-of-library twins on each, noise seeds from 1.
+  and three out-of-library twins on each, noise seeds from 1. It was the *reported* split until
+  its result (25 misses, 22 of them ``none`` on gaps comparable with the noise) led to the
+  family-wise support test for gaps within noise; having been seen, it is now development data.
+* **reported**: editions 1 and 4 on windows used by no other split
+  (``agc1/Sonoma/d058/impute``, ``agc4/Trigger/d039/impute``), the development design with
+  noise seeds from 5001; declared before the family-wise test was run on any case.
 
 Each case's result is cached under ``build/gap_benchmark/`` by a hash of the case, the
 settings and the source of the replay and the gap engine, so an interrupted run resumes.
@@ -26,7 +30,10 @@ are over the library cases whose withheld effect is *observable* — the true ef
 magnitude removes at least 5 % of the held-out J (the oracle shrinkage; a property of the case,
 not of the method). The line above them gives both over all library cases; on unobservable cases
 the right answer is ``none`` and the summary counts how often it is given. (This split was added
-after the reported run showed AGC4 windows in which several withheld effects leave no trace.)
+after the first reported run showed AGC4 windows in which several withheld effects leave no
+trace.) The summary also gives top-1 over the *evident* cases: those whose oracle passes the
+diagnosis's evidence bar on the held-out half (shrinkage ≥ ``min_shrinkage`` with a block-bootstrap
+CI excluding zero) — declared before the current reported split was run.
 """
 from __future__ import annotations
 
@@ -49,11 +56,36 @@ from glaudit.gap.diagnose import Settings, diagnose
 from glaudit.gap.twin import make_twin
 from glaudit.safeio import atomic_write_text
 
-TUNING_CONTEXTS = ("agc3-exp1/Reference/d001/impute",)
-REPORTED_CONTEXTS = ("agc2/Reference/d001/impute", "agc4/Trigger/d001/impute")
 TUNING_PAIRS = (("vent_discharge", "sensor_offset_co2"), ("lamp_power", "sensor_lag_t"))
 REPORTED_PAIRS = (("leakage", "sensor_offset_rh"), ("cover_heat_transfer", "sensor_lag_co2"),
                   ("co2_injection", "crop_transpiration"))
+
+
+@dataclass(frozen=True)
+class Split:
+    """One split of the benchmark: its contexts, magnitudes (fractions of the way from each
+    effect's default toward its farther bound), pairs, first noise seed and which
+    out-of-library amplitude it uses."""
+
+    contexts: tuple
+    fractions: tuple
+    pairs: tuple
+    first_seed: int
+    ool_amplitude: str  # "tuning" | "reported": the column of OUT_OF_LIBRARY
+
+
+SPLITS = {
+    "tuning": Split(("agc3-exp1/Reference/d001/impute",), (0.6,), TUNING_PAIRS, 1000,
+                    "tuning"),
+    "development": Split(("agc2/Reference/d001/impute", "agc4/Trigger/d001/impute"),
+                         (0.4, 0.8), REPORTED_PAIRS, 1, "reported"),
+    "reported": Split(("agc1/Sonoma/d058/impute", "agc4/Trigger/d039/impute"), (0.4, 0.8),
+                      REPORTED_PAIRS, 5001, "reported"),
+}
+#: The artifact id and file stem of each split's tables and figure.
+ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
+             "tuning": ("gap:benchmark_tuning", "gap_benchmark_tuning"),
+             "development": ("gap:benchmark_development", "gap_benchmark_development")}
 OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
     "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
                 1.5, 2.0),
@@ -103,17 +135,16 @@ def code_hash() -> str:
 
 
 def cases(split: str) -> list[Case]:
+    """The cases of a split, in a fixed order, each with its own noise seed."""
+    sp = SPLITS[split]
     out = []
-    seed = 1000 if split == "tuning" else 1
-    contexts = TUNING_CONTEXTS if split == "tuning" else REPORTED_CONTEXTS
-    fractions = (0.6,) if split == "tuning" else (0.4, 0.8)
-    pairs = TUNING_PAIRS if split == "tuning" else REPORTED_PAIRS
-    for ctx in contexts:
+    seed = sp.first_seed
+    for ctx in sp.contexts:
         for name, e in E.EFFECTS.items():
-            for f in fractions:
+            for f in sp.fractions:
                 out.append(Case(split, ctx, "single", ((name, e.toward_bound(f)),), seed=seed))
                 seed += 1
-        for a, b in pairs:
+        for a, b in sp.pairs:
             out.append(Case(split, ctx, "pair", ((a, E.get(a).toward_bound(0.6)),
                                                  (b, E.get(b).toward_bound(0.6))), seed=seed))
             seed += 1
@@ -122,7 +153,8 @@ def cases(split: str) -> list[Case]:
             seed += 1
         for name, (_, _, amp_t, amp_r) in OUT_OF_LIBRARY.items():
             out.append(Case(split, ctx, "ool", ool=name,
-                            amplitude=amp_t if split == "tuning" else amp_r, seed=seed))
+                            amplitude=amp_t if sp.ool_amplitude == "tuning" else amp_r,
+                            seed=seed))
             seed += 1
     return out
 
@@ -147,14 +179,40 @@ def log_change(case: Case):
     return change
 
 
+def oracle_evidence(twin, truth: dict, settings: Settings) -> dict:
+    """The held-out shrinkage of the true effects at their true magnitudes on the twin, with
+    the diagnosis's own block-bootstrap CI: whether the held-out half holds evidence of the
+    withheld effect at all (a property of the case; no fitted magnitude can do better)."""
+    fr = C.frame(twin, settings.block_hours)
+    hob = np.unique(fr.block[fr.heldout])
+    weights = C.bootstrap_weights(len(hob), settings.n_boot, settings.seed + 1)
+    base = C.block_sse(fr, C.simulated(R.replay(twin).hourly), fr.heldout)
+    oracle = C.block_sse(fr, C.simulated(R.replay(twin, scenario=E.scenario(truth)).hourly),
+                         fr.heldout)
+    _, lo, hi = C.shrinkage_ci(base, oracle, weights, hob, settings.level)
+    return {"oracle_ci_low": lo, "oracle_ci_high": hi}
+
+
+def _twin(case: Case, store):
+    ctx = load_context(store, case.context)
+    twin, _ = make_twin(ctx, dict(case.effects), noise="default", seed=case.seed,
+                        log_change=log_change(case), log_change_note=case.ool)
+    return ctx, twin
+
+
 def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
     target = cache / f"{case.key(settings)}.json"
     if target.is_file():
-        return json.loads(target.read_text())
-    ctx = load_context(store, case.context)
+        row = json.loads(target.read_text())
+        if "oracle_ci_low" not in row and case.kind in ("single", "pair"):
+            # rows of this code written before the oracle's CI was recorded: add it (cheap,
+            # three replays; the diagnosis itself is not recomputed)
+            _, twin = _twin(case, store)
+            row.update(oracle_evidence(twin, dict(case.effects), settings))
+            atomic_write_text(target, json.dumps(row, indent=1, default=float) + "\n")
+        return row
+    ctx, twin = _twin(case, store)
     truth = dict(case.effects)
-    twin, _ = make_twin(ctx, truth, noise="default", seed=case.seed,
-                        log_change=log_change(case), log_change_note=case.ool)
     t0 = time.perf_counter()
     diag = diagnose(twin, settings, progress=False)
     seconds = time.perf_counter() - t0
@@ -176,6 +234,7 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
     named_share = float(cells_j.get(named, 0.0))
     top_share = float(cells_j.max()) if len(cells_j) else 0.0
     selected = {s["effect"]: s["magnitude"] for s in diag["selected"]}
+    top = diag["candidates"][0]
     rel_err = {}
     for name, m in truth.items():
         if name in selected and m != 0:
@@ -194,9 +253,13 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
            "magnitude_rel_error": rel_err,
            "predicted_shrinkage": verdict["shrinkage"],
            "oracle_shrinkage": 1 - j_oracle / j_before if case.kind != "ool" else None,
+           **(oracle_evidence(twin, truth, settings) if case.kind in ("single", "pair")
+              else {"oracle_ci_low": None, "oracle_ci_high": None}),
            "heldout_J_before": j_before, "J_noise": diag["noise"]["J_noise"],
            "any_supported": any(c["supported"] for c in diag["candidates"]),
-           "top_candidate": diag["candidates"][0]["effect"], "seconds": seconds}
+           "top_candidate": top["effect"], "top_shrinkage": top["heldout_shrinkage"],
+           "top_ci_low": top["ci_low"], "top_ci_low_family": top.get("ci_low_family"),
+           "seconds": seconds}
     atomic_write_text(target, json.dumps(row, indent=1, default=float) + "\n")
     return row
 
@@ -209,6 +272,10 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
     detectable = lib[lib.oracle_shrinkage >= settings.min_shrinkage]
     unobservable = lib[lib.oracle_shrinkage < settings.min_shrinkage]
     above_noise = lib[lib.heldout_J_before > settings.none_factor * lib.J_noise]
+    # evident: the oracle itself passes the support test's evidence bar on the held-out half
+    # (shrinkage >= min_shrinkage, CI excluding zero)
+    evident = lib[(lib.oracle_shrinkage >= settings.min_shrinkage)
+                  & (lib.oracle_ci_low.astype(float) > 0)]
     null, ool = df[df.kind == "null"], df[df.kind == "ool"]
     errs = [v for d in lib.magnitude_rel_error for v in d.values()]
     diff = (lib.predicted_shrinkage - lib.oracle_shrinkage).abs()
@@ -228,6 +295,9 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
             "above_noise_cases": len(above_noise),
             "top1_accuracy_above_noise": float(above_noise.top1.astype(bool).mean())
             if len(above_noise) else np.nan,
+            "evident_cases": len(evident),
+            "top1_accuracy_evident": float(evident.top1.astype(bool).mean())
+            if len(evident) else np.nan,
             "unobservable_cases": len(unobservable),
             "unobservable_said_none": int((unobservable.verdict == "none").sum()),
             "magnitude_rel_error_median": float(np.median(errs)) if errs else np.nan,
@@ -276,7 +346,7 @@ def main() -> None:
     from tqdm import tqdm
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--split", choices=["tuning", "reported"], default="reported")
+    ap.add_argument("--split", choices=list(SPLITS), default="reported")
     ap.add_argument("--max-cases", type=int, default=None, help="the first N cases only")
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--cache", default=str(paths.BUILD / "gap_benchmark"))
@@ -297,8 +367,7 @@ def main() -> None:
     if not a.no_artifacts and a.max_cases is None:
         from glaudit.reproduce import Artifacts
 
-        name = "gap_benchmark" if a.split == "reported" else "gap_benchmark_tuning"
-        aid = "gap:benchmark" if a.split == "reported" else "gap:benchmark_tuning"
+        aid, name = ARTIFACTS[a.split]
         art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper")
         table = pd.DataFrame(rows).assign(
             truth=lambda d: d.truth.map(lambda t: ";".join(f"{k}={v:.4g}" for k, v in t.items())),
@@ -326,6 +395,8 @@ def main() -> None:
           f"diagnosis / replay: {s['seconds_per_diagnosis'] / replay_s:.0f}x")
     print(f"top-1 accuracy over all {s['library_cases']} library cases: "
           f"{s['top1_accuracy']:.2f}; where: {s['where_accuracy']:.2f}")
+    print(f"top-1 accuracy over the {s['evident_cases']} library cases whose oracle passes the "
+          f"evidence bar on the held-out half: {s['top1_accuracy_evident']:.2f}")
     print(f"top-1 accuracy: {s['top1_accuracy_detectable']:.2f}")
     print(f"where accuracy: {s['where_accuracy_detectable']:.2f}")
     print(f"null false positives: {s['null_false_positives']}/{s['null_cases']}")

@@ -146,6 +146,27 @@ def test_null_twin_supports_nothing(ctx):
     assert not any(c["supported"] for c in d["candidates"])
 
 
+def test_within_noise_a_candidate_needs_the_family_wise_bound():
+    """Above noise the held-out CI decides; within noise the Bonferroni bound must clear zero
+    too, and it is computed at family_alpha / n_candidates one-sided."""
+    from glaudit.gap.diagnose import Settings, _Judged, _passes, family_level
+
+    s = Settings()
+    assert family_level(s, 20) == pytest.approx(1 - 2 * 0.05 / 20)
+
+    def cand(lo, family_low=None, shrink=0.2):
+        return _Judged("leakage", {"leakage": 1e-4}, None, 0.1, shrink, lo, 0.3, 0.5, 10, 0,
+                       family_low=family_low)
+
+    assert _passes(cand(0.05), True, s)
+    assert not _passes(cand(-0.01), True, s)
+    assert not _passes(cand(0.05, shrink=0.04), True, s)        # below min_shrinkage
+    assert not _passes(cand(0.05), False, s)                    # within noise, bound missing
+    assert not _passes(cand(0.05, family_low=-0.02), False, s)
+    assert _passes(cand(0.05, family_low=0.01), False, s)
+    assert not _passes(cand(-0.01, family_low=0.01), False, s)  # both bounds are needed
+
+
 def _run_refused(args, capsys, *match):
     assert main(args) == 2
     err = capsys.readouterr().err
@@ -250,9 +271,11 @@ def _benchmark():
 
 def test_benchmark_design_keeps_tuning_apart_and_covers_the_library():
     B = _benchmark()
-    rep, tun = B.cases("reported"), B.cases("tuning")
+    rep, tun, dev = B.cases("reported"), B.cases("tuning"), B.cases("development")
     assert len(rep) >= 30
-    assert not {c.context for c in rep} & {c.context for c in tun}
+    # the reported windows are used by no other split, and no two splits share a window
+    assert not {c.context for c in rep} & {c.context for c in tun + dev}
+    assert not {c.context for c in dev} & {c.context for c in tun}
     assert len({c.context.split("/")[0] for c in rep}) >= 2  # two editions
     for name in E.EFFECTS:
         hits = [(c.context, m) for c in rep if c.kind == "single" for n, m in c.effects
@@ -260,7 +283,8 @@ def test_benchmark_design_keeps_tuning_apart_and_covers_the_library():
         assert len({m for _, m in hits}) == 2 and len({cx for cx, _ in hits}) >= 2, name
     kinds = {c.kind for c in rep}
     assert kinds == {"single", "pair", "null", "ool"}
-    assert len({c.seed for c in rep + tun}) == len(rep) + len(tun)  # no noise realisation reused
+    every = rep + tun + dev
+    assert len({c.seed for c in every}) == len(every)  # no noise realisation reused
     assert len({c.key(B.Settings()) for c in rep}) == len(rep)
 
 
@@ -271,10 +295,11 @@ def test_benchmark_summary_counts_what_it_says():
             "heldout_J_before": 0.3, "J_noise": 0.05, "where_strict": True}
     rows = [{**base, "kind": "single", "top1": True, "where_ok": True, "verdict": "leakage",
              "predicted_shrinkage": 0.5, "oracle_shrinkage": 0.55, "any_supported": True,
-             "label": "leakage", "magnitude_rel_error": {"leakage": 0.1}},
+             "label": "leakage", "magnitude_rel_error": {"leakage": 0.1},
+             "oracle_ci_low": 0.4},
             {**base, "kind": "single", "top1": False, "where_ok": False, "verdict": "none",
              "predicted_shrinkage": 0.0, "oracle_shrinkage": 0.3, "any_supported": False,
-             "label": "lamp_power"},
+             "label": "lamp_power", "oracle_ci_low": -0.1},
             {**base, "kind": "null", "top1": None, "where_ok": None, "verdict": "none",
              "predicted_shrinkage": 0.0, "oracle_shrinkage": 0.0, "any_supported": True,
              "label": "null"},
@@ -284,6 +309,8 @@ def test_benchmark_summary_counts_what_it_says():
     s = B.summarise(rows, B.Settings())
     assert s["top1_accuracy"] == 0.5 and s["where_accuracy"] == 0.5
     assert s["top1_accuracy_detectable"] == 0.5 and s["unobservable_cases"] == 0
+    # the lamp_power twin's oracle CI includes zero: the held-out half holds no evidence of it
+    assert (s["evident_cases"], s["top1_accuracy_evident"]) == (1, 1.0)
     assert (s["null_false_positives"], s["null_cases"]) == (1, 1)
     assert (s["ool_attributed"], s["ool_cases"]) == (1, 1)
     assert s["magnitude_rel_error_median"] == pytest.approx(0.1)

@@ -12,13 +12,19 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    optimisation, ``scipy.optimize.minimize_scalar``, in the effect's fitting coordinate) and
    judged on the *held-out* half: shrinkage = 1 − J_after / J_before with a block-bootstrap CI,
    per cell too, and the cosine similarity of its sensitivity pattern over the cells with the
-   observed gap. The top candidate is *supported* when the held-out gap exceeds measurement
-   noise (J_before > ``none_factor`` × J_noise), its shrinkage CI excludes zero, its shrinkage
-   is at least ``min_shrinkage`` and it beats the runner-up by ``margin`` — or, when it does not,
-   the runner-up adds a significant further shrinkage on top of it (the two are complementary,
-   not alternatives). Greedy forward selection then adds effects (each new one fitted with the
-   selected ones, then all refitted by one coordinate sweep) while the held-out J still falls
-   by at least ``min_step_gain`` with a CI excluding zero.
+   observed gap. The top candidate is *supported* when its shrinkage CI excludes zero, its
+   shrinkage is at least ``min_shrinkage`` and it beats the runner-up by ``margin`` — or, when
+   it does not, the runner-up adds a significant further shrinkage on top of it (the two are
+   complementary, not alternatives). When the held-out gap does not exceed measurement noise
+   (J_before ≤ ``none_factor`` × J_noise) the existence of a gap is itself in question, and the
+   top candidate must also pass a family-wise test: its one-sided block-bootstrap lower bound
+   at ``family_alpha`` / (number of candidates) (Bonferroni over the library, from
+   ``n_boot_family`` resamples) must exceed zero, so that trying every effect on pure noise
+   supports one with probability at most ``family_alpha``. (Before this test, a gap within
+   noise was never attributed; the paired held-out test sees effects whose gap is comparable
+   with the noise, which J alone cannot.) Greedy forward selection then adds effects (each new
+   one fitted with the selected ones, then all refitted by one coordinate sweep) while the
+   held-out J still falls by at least ``min_step_gain`` with a CI excluding zero.
 3. **How far.** Held-out J before and after, per channel and per cell. The verdict names the
    first selected effect when what is left of the held-out gap is within measurement noise,
    J_after ≤ ``residual_factor`` × J_noise (J_noise from :mod:`glaudit.gap.noise`); otherwise
@@ -63,6 +69,8 @@ class Settings:
     margin: float = 0.02          # over the runner-up's shrinkage
     min_step_gain: float = 0.05   # further held-out shrinkage per added effect (of J_before)
     none_factor: float = 1.3      # gap within noise: J_before <= none_factor * J_noise
+    family_alpha: float = 0.05    # within noise: family-wise one-sided level over the candidates
+    n_boot_family: int = 20000    # resamples of the family-wise bound (its quantile is small)
     residual_factor: float = 1.5  # explained: held-out J_after <= residual_factor * J_noise
     max_effects: int = 3
     pool: int = 4                 # candidates tried at each forward step
@@ -232,23 +240,39 @@ class _Judged:
     evaluations: int
     failures: int
     supported: bool = False
+    family_low: float | None = None  # family-wise lower bound (only when the gap is in noise)
 
 
-def _judge(fr, fit, base_sse, sim_base, weights, hob, settings) -> _Judged:
+def family_level(settings: Settings, n_candidates: int) -> float:
+    """Two-sided level whose lower quantile is the one-sided family-wise bound: a lower bound
+    at ``family_alpha`` / ``n_candidates``."""
+    return 1.0 - 2.0 * settings.family_alpha / max(n_candidates, 1)
+
+
+def _judge(fr, fit, base_sse, sim_base, weights, hob, settings, family=None) -> _Judged:
+    """``family``: (bootstrap weights, level) of the family-wise bound, or None when the gap
+    exceeds noise (the bound is then not part of the test and not computed)."""
     if not fit["ok"]:
         return _Judged(fit["effect"], fit["values"], None, np.nan, np.nan, np.nan, np.nan, 0.0,
                        fit["evaluations"], fit["failures"] + 1)
     sim = fit["sim"]
     after = C.block_sse(fr, sim, fr.heldout)
     point, lo, hi = C.shrinkage_ci(base_sse, after, weights, hob, settings.level)
+    family_low = None
+    if family is not None:
+        family_low = C.shrinkage_ci(base_sse, after, family[0], hob, family[1])[1]
     return _Judged(fit["effect"], fit["values"], sim, C.objective(fr, sim, "heldout")["J"],
                    point, lo, hi, similarity(fr, sim, sim_base), fit["evaluations"],
-                   fit["failures"])
+                   fit["failures"], family_low=family_low)
 
 
 def _passes(c: _Judged, gap_ok: bool, settings: Settings) -> bool:
-    return bool(gap_ok and np.isfinite(c.ci_low) and c.ci_low > 0
-                and c.shrinkage >= settings.min_shrinkage)
+    """The support test of one candidate (see the module doc): a held-out shrinkage CI above
+    zero and at least ``min_shrinkage``; within noise also the family-wise bound above zero."""
+    if not (np.isfinite(c.ci_low) and c.ci_low > 0 and c.shrinkage >= settings.min_shrinkage):
+        return False
+    return bool(gap_ok or (c.family_low is not None and np.isfinite(c.family_low)
+                           and c.family_low > 0))
 
 
 def _heldout_j(sse: tuple) -> float:
@@ -339,11 +363,16 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
 
     fits = parallel_map(fit_task, [(ctx, fp, n, {}, settings) for n in chosen],
                         n_jobs=settings.n_jobs, desc="candidate effects", progress=progress)
-    judged = [_judge(fr, f, base_sse, sim0, weights, hob, settings) for f in fits]
+    family = None
+    if not gap_ok:
+        family = (C.bootstrap_weights(len(hob), settings.n_boot_family, settings.seed + 2),
+                  family_level(settings, len(chosen)))
+    judged = [_judge(fr, f, base_sse, sim0, weights, hob, settings, family) for f in fits]
     judged.sort(key=lambda c: (-c.shrinkage if np.isfinite(c.shrinkage) else np.inf, c.effect))
 
     selected: dict = {}
-    support_note = "no candidate passes (gap within noise, CI includes zero or shrinkage small)"
+    support_note = ("no candidate passes (CI includes zero or shrinkage small; within noise, "
+                    "the family-wise bound includes zero)")
     current_sim, current_sse = sim0, base_sse
     top = judged[0]
     runner = judged[1] if len(judged) > 1 else None
@@ -353,6 +382,9 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
             selected = dict(top.values)
             current_sim = top.sim
             support_note = "beats the runner-up by the margin"
+            if not gap_ok:
+                support_note += (" (the gap is within measurement noise by J; the family-wise "
+                                 f"bound over {len(chosen)} candidates is above zero)")
         else:
             step = _forward_step(ctx, fp, fr, dict(top.values), [runner.effect], base_sse,
                                  weights, hob, settings, progress, j_before)
@@ -409,6 +441,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                            "heldout_J": c.heldout_J, "heldout_shrinkage": c.shrinkage,
                            "ci_low": c.ci_low, "ci_high": c.ci_high,
                            "signature_similarity": c.similarity, "supported": c.supported,
+                           "ci_low_family": c.family_low,
                            "evaluations": c.evaluations, "solver_failures": c.failures,
                            "best_cells": top_cells})
     return {
@@ -419,7 +452,8 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         "channels": C.decomposition(fr, sim0, fr.rows("all")).to_dict("records"),
         "input_tracking": input_tracking(ctx, base),
         "noise": {"sd": noise, "J_noise": j_noise,
-                  "gap_exceeds_noise": bool(gap_ok)},
+                  "gap_exceeds_noise": bool(gap_ok),
+                  "family_level": None if gap_ok else family_level(settings, len(chosen))},
         "candidates": candidates,
         "selected": [{"effect": k, "magnitude": v, "units": E.get(k).units}
                      for k, v in selected.items()],
