@@ -312,6 +312,38 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
             "seconds_per_diagnosis": float(df.seconds.mean())}
 
 
+#: The issue's targets, fixed before any reported run: (name, summary metric, comparison,
+#: threshold, what it is measured over). The printed "top-1 accuracy" line is over the
+#: observable cases; the all-cases value is kept beside it as its own row.
+TARGETS = (
+    ("top-1 accuracy (observable cases)", "top1_accuracy_detectable", ">=", 0.90,
+     "library cases whose true effect removes >= 5 % of the held-out J"),
+    ("top-1 accuracy (all library cases)", "top1_accuracy", ">=", 0.90,
+     "every single-effect and pair case"),
+    ("where accuracy (observable cases)", "where_accuracy_detectable", ">=", 0.90,
+     "the named cell holds >= 90 % of the largest noise-free cell's share"),
+    ("predicted shrinkage within 10 pp of the oracle", "shrinkage_within_10pp", ">=", 0.90,
+     "share of library cases with |predicted - oracle| <= 10 pp"),
+    ("no supported effect on a null case", "null_false_positives", "==", 0, "null twins"),
+    ("no out-of-library case attributed", "ool_attributed", "==", 0, "out-of-library twins"),
+    ("seconds per diagnosis", "seconds_per_diagnosis", "<=", 120.0,
+     "whole library, 3-day window, 2 cores"),
+)
+
+
+def targets(summary: dict) -> pd.DataFrame:
+    """Each target with its measured value and whether it is met (``met``: True/False), as
+    committed data beside the summary."""
+    ops = {">=": lambda a, b: a >= b, "<=": lambda a, b: a <= b, "==": lambda a, b: a == b}
+    out = []
+    for name, metric, op, threshold, scope in TARGETS:
+        value = summary[metric]
+        out.append({"target": name, "metric": metric, "measured": value,
+                    "requirement": f"{op} {threshold:g}", "scope": scope,
+                    "met": bool(np.isfinite(value) and ops[op](value, threshold))})
+    return pd.DataFrame(out)
+
+
 def confusion(rows: list[dict]) -> pd.DataFrame:
     df = pd.DataFrame(rows)
     df = df[df.kind != "pair"]
@@ -381,6 +413,8 @@ def main() -> None:
         summary = pd.DataFrame([{"metric": k, "value": v} for k, v in
                                 {**s, "replay_seconds": replay_s}.items()])
         art.table(summary, aid, f"{name}_summary")
+        art.table(targets(s), aid, f"{name}_targets",
+                  caption="The gap engine's targets, measured on this split")
         cm = confusion(rows)
         fig = confusion_figure(cm, f"gap diagnosis on {a.split} twins: top-1 "
                                    f"{s['top1_accuracy_detectable']:.2f} (observable), "
@@ -391,6 +425,9 @@ def main() -> None:
         art.figure(fig, aid, f"{name}_confusion")
     for k, v in s.items():
         print(f"{k}: {v}")
+    for t in targets(s).itertuples():
+        print(f"target {t.target}: {t.measured:.4g} ({t.requirement}) "
+              f"{'met' if t.met else 'NOT met'}")
     print(f"one plain replay: {replay_s:.2f} s; "
           f"diagnosis / replay: {s['seconds_per_diagnosis'] / replay_s:.0f}x")
     print(f"top-1 accuracy over all {s['library_cases']} library cases: "

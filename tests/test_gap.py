@@ -144,6 +144,10 @@ def test_null_twin_supports_nothing(ctx):
                  progress=False)
     assert d["verdict"]["effect"] == "none"
     assert not any(c["supported"] for c in d["candidates"])
+    # a null twin's gap is within noise, so the family-wise bound was computed and applied
+    assert not d["noise"]["gap_exceeds_noise"]
+    assert d["noise"]["family_level"] == pytest.approx(1 - 2 * 0.05 / 4)
+    assert all(np.isfinite(c["ci_low_family"]) for c in d["candidates"])
 
 
 def test_within_noise_a_candidate_needs_the_family_wise_bound():
@@ -315,5 +319,8 @@ def test_benchmark_summary_counts_what_it_says():
     assert (s["ool_attributed"], s["ool_cases"]) == (1, 1)
     assert s["magnitude_rel_error_median"] == pytest.approx(0.1)
     assert s["shrinkage_within_10pp"] == 0.5
+    t = B.targets(s).set_index("metric")
+    assert not t.loc["top1_accuracy", "met"] and not t.loc["null_false_positives", "met"]
+    assert t.loc["seconds_per_diagnosis", "met"]
     cm = B.confusion(rows)
     assert cm.loc["leakage", "leakage"] == 1 and cm.loc["out-of-library", "leakage"] == 1
