@@ -312,8 +312,9 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
             "seconds_per_diagnosis": float(df.seconds.mean())}
 
 
-#: The issue's targets, fixed before any reported run: (name, summary metric, comparison,
-#: threshold, what it is measured over). The printed "top-1 accuracy" line is over the
+#: The issue's targets: (name, summary metric, comparison, threshold, what it is measured
+#: over). Written down, with these scopes, while the current reported split was running and
+#: before any of its results was looked at. The printed "top-1 accuracy" line is over the
 #: observable cases; the all-cases value is kept beside it as its own row.
 TARGETS = (
     ("top-1 accuracy (observable cases)", "top1_accuracy_detectable", ">=", 0.90,
