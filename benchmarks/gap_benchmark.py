@@ -179,18 +179,24 @@ def log_change(case: Case):
     return change
 
 
-def oracle_evidence(twin, truth: dict, settings: Settings) -> dict:
-    """The held-out shrinkage of the true effects at their true magnitudes on the twin, with
-    the diagnosis's own block-bootstrap CI: whether the held-out half holds evidence of the
-    withheld effect at all (a property of the case; no fitted magnitude can do better)."""
-    fr = C.frame(twin, settings.block_hours)
+def oracle_evidence(fr: C.Frame, base_sim: dict, oracle_sim: dict, settings: Settings) -> dict:
+    """The held-out shrinkage of the true effects at their true magnitudes on the twin (frame
+    ``fr``; ``base_sim`` and ``oracle_sim`` the replays without and with them), with the
+    diagnosis's own block-bootstrap CI: whether the held-out half holds evidence of the withheld
+    effect at all (a property of the case; no fitted magnitude can do better)."""
     hob = np.unique(fr.block[fr.heldout])
     weights = C.bootstrap_weights(len(hob), settings.n_boot, settings.seed + 1)
-    base = C.block_sse(fr, C.simulated(R.replay(twin).hourly), fr.heldout)
-    oracle = C.block_sse(fr, C.simulated(R.replay(twin, scenario=E.scenario(truth)).hourly),
-                         fr.heldout)
+    base = C.block_sse(fr, base_sim, fr.heldout)
+    oracle = C.block_sse(fr, oracle_sim, fr.heldout)
     _, lo, hi = C.shrinkage_ci(base, oracle, weights, hob, settings.level)
     return {"oracle_ci_low": lo, "oracle_ci_high": hi}
+
+
+def replay_pair(ctx, truth: dict) -> tuple[dict, dict]:
+    """The simulated hourly channels of ``ctx`` without and with the true effects. A twin keeps
+    its real context's weather, actions and first log row, so either may be passed."""
+    return (C.simulated(R.replay(ctx).hourly),
+            C.simulated(R.replay(ctx, scenario=E.scenario(truth)).hourly))
 
 
 def _twin(case: Case, store):
@@ -205,10 +211,11 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
     if target.is_file():
         row = json.loads(target.read_text())
         if "oracle_ci_low" not in row and case.kind in ("single", "pair"):
-            # rows of this code written before the oracle's CI was recorded: add it (cheap,
-            # three replays; the diagnosis itself is not recomputed)
+            # rows of this code written before the oracle's CI was recorded: add it (cheap:
+            # the twin and two replays; the diagnosis itself is not recomputed)
             _, twin = _twin(case, store)
-            row.update(oracle_evidence(twin, dict(case.effects), settings))
+            row.update(oracle_evidence(C.frame(twin, settings.block_hours),
+                                       *replay_pair(twin, dict(case.effects)), settings))
             atomic_write_text(target, json.dumps(row, indent=1, default=float) + "\n")
         return row
     ctx, twin = _twin(case, store)
@@ -218,11 +225,9 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
     seconds = time.perf_counter() - t0
     fr = C.frame(twin, settings.block_hours)
     # oracle: the true effects at their true magnitudes (library cases), judged on the twin
-    oracle_res = R.replay(ctx, scenario=E.scenario(truth))
-    oracle_sim = C.simulated(oracle_res.hourly)
+    base_sim, oracle_sim = replay_pair(ctx, truth)
     j_before = diag["heldout_J"]["before"]
     j_oracle = C.objective(fr, oracle_sim, "heldout")["J"]
-    base_sim = C.simulated(R.replay(ctx).hourly)
     noise_free, _ = make_twin(ctx, truth, noise="none", log_change=log_change(case))
     fr_clean = C.frame(noise_free, settings.block_hours)
     oracle_map = C.cell_table(fr_clean, base_sim, fr_clean.rows("all"), n_boot=10)
@@ -253,7 +258,8 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
            "magnitude_rel_error": rel_err,
            "predicted_shrinkage": verdict["shrinkage"],
            "oracle_shrinkage": 1 - j_oracle / j_before if case.kind != "ool" else None,
-           **(oracle_evidence(twin, truth, settings) if case.kind in ("single", "pair")
+           **(oracle_evidence(fr, base_sim, oracle_sim, settings)
+              if case.kind in ("single", "pair")
               else {"oracle_ci_low": None, "oracle_ci_high": None}),
            "heldout_J_before": j_before, "J_noise": diag["noise"]["J_noise"],
            "any_supported": any(c["supported"] for c in diag["candidates"]),
