@@ -15,9 +15,17 @@ Splits (each fixed before it was run; :data:`SPLITS` holds them):
   and three out-of-library twins on each, noise seeds from 1. It was the *reported* split until
   its result (25 misses, 22 of them ``none`` on gaps comparable with the noise) led to the
   family-wise support test for gaps within noise; having been seen, it is now development data.
-* **reported**: editions 1 and 4 on windows used by no other split
+* **development_2**: editions 1 and 4 on windows used by no other split
   (``agc1/Sonoma/d058/impute``, ``agc4/Trigger/d039/impute``), the development design with
-  noise seeds from 5001; declared before the family-wise test was run on any case.
+  noise seeds from 5001. It was the reported split of the family-wise test (declared before
+  that test ran on any of its cases). Reading its misses showed that the test of two
+  candidates within the margin compared the pair with the gap before either effect, not with
+  the top candidate alone, so that a near-alias was always taken as complementary and the
+  verdict named whichever of the two ranked first; having been seen, it is development data.
+* **reported**: editions 2 and 3 on windows used by no other split, each the middle window of
+  its trace (``agc2/Reference/d083/impute``, ``agc3-exp2/Koala/d022/impute``), the development
+  design with noise seeds from 9001; declared in the commit that mended the complementarity
+  test, before any of its cases ran.
 
 Each case's result is cached under ``build/gap_benchmark/`` by a hash of the case, the
 settings and the source of the replay and the gap engine, so an interrupted run resumes.
@@ -79,13 +87,16 @@ SPLITS = {
                     "tuning"),
     "development": Split(("agc2/Reference/d001/impute", "agc4/Trigger/d001/impute"),
                          (0.4, 0.8), REPORTED_PAIRS, 1, "reported"),
-    "reported": Split(("agc1/Sonoma/d058/impute", "agc4/Trigger/d039/impute"), (0.4, 0.8),
-                      REPORTED_PAIRS, 5001, "reported"),
+    "development_2": Split(("agc1/Sonoma/d058/impute", "agc4/Trigger/d039/impute"),
+                           (0.4, 0.8), REPORTED_PAIRS, 5001, "reported"),
+    "reported": Split(("agc2/Reference/d083/impute", "agc3-exp2/Koala/d022/impute"),
+                      (0.4, 0.8), REPORTED_PAIRS, 9001, "reported"),
 }
 #: The artifact id and file stem of each split's tables and figure.
 ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
              "tuning": ("gap:benchmark_tuning", "gap_benchmark_tuning"),
-             "development": ("gap:benchmark_development", "gap_benchmark_development")}
+             "development": ("gap:benchmark_development", "gap_benchmark_development"),
+             "development_2": ("gap:benchmark_development_2", "gap_benchmark_development_2")}
 OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
     "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
                 1.5, 2.0),
@@ -248,6 +259,8 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
            "truth": truth, "ool": case.ool, "seed": case.seed, "verdict": verdict["effect"],
            "selected": selected,
            "top1": verdict["effect"] in truth if case.kind in ("single", "pair") else None,
+           # two candidates the held-out data cannot tell apart (neither supported)
+           "ambiguous": verdict.get("ambiguous", []),
            "where": verdict["where"], "oracle_where": oracle_where,
            "where_strict": (verdict["where"] == oracle_where) if case.kind in ("single", "pair")
            else None,
@@ -283,6 +296,11 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
     evident = lib[(lib.oracle_shrinkage >= settings.min_shrinkage)
                   & (lib.oracle_ci_low.astype(float) > 0)]
     null, ool = df[df.kind == "null"], df[df.kind == "ool"]
+    amb = lib.get("ambiguous", pd.Series([[]] * len(lib), index=lib.index))
+    amb_truth = [bool(set(a or []) & set(t)) for a, t in zip(amb, lib.get(
+        "truth", pd.Series([{}] * len(lib), index=lib.index)))]
+    # named a library effect that was not withheld (a confusion, not a refusal)
+    misattributed = lib[~lib.verdict.isin(["none", "unexplained"]) & ~lib.top1.astype(bool)]
     errs = [v for d in lib.magnitude_rel_error for v in d.values()]
     diff = (lib.predicted_shrinkage - lib.oracle_shrinkage).abs()
     hit = lib[lib.top1.astype(bool)]
@@ -304,6 +322,9 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
             "evident_cases": len(evident),
             "top1_accuracy_evident": float(evident.top1.astype(bool).mean())
             if len(evident) else np.nan,
+            "misattributed_cases": len(misattributed),
+            "ambiguous_cases": int(sum(bool(a) for a in amb)),
+            "ambiguous_with_truth": int(sum(amb_truth)),
             "unobservable_cases": len(unobservable),
             "unobservable_said_none": int((unobservable.verdict == "none").sum()),
             "magnitude_rel_error_median": float(np.median(errs)) if errs else np.nan,

@@ -105,6 +105,7 @@ def test_twin_diagnose_round_trip_names_the_withheld_effect(tmp_path, capsys):
                  "--out", str(out), "--n-jobs", "2"]) == 0
     d = json.loads((out / "diagnosis.json").read_text())
     assert d["verdict"]["effect"] == "sensor_offset_t"
+    assert d["verdict"]["ambiguous"] == []
     assert d["selected"][0]["magnitude"] == pytest.approx(1.5, rel=0.2)
     assert d["heldout_J"]["after"] < d["heldout_J"]["before"]
     assert d["candidates"][0]["supported"] and not any(c["supported"] for c in d["candidates"][1:]
@@ -169,6 +170,36 @@ def test_within_noise_a_candidate_needs_the_family_wise_bound():
     assert not _passes(cand(0.05, family_low=-0.02), False, s)
     assert _passes(cand(0.05, family_low=0.01), False, s)
     assert not _passes(cand(-0.01, family_low=0.01), False, s)  # both bounds are needed
+
+
+def test_two_candidates_within_the_margin_are_complementary_only_if_the_pair_beats_the_top(
+        ctx, monkeypatch):
+    """The runner-up fitted on top of the top candidate must shrink the held-out gap further
+    than the top candidate alone; a pair that merely matches it is ambiguous (no step)."""
+    import glaudit.executor
+    from glaudit.gap.diagnose import Settings, _complementary, _Judged
+
+    s = Settings(n_jobs=1)
+    fr = C.frame(ctx, s.block_hours)
+    shifted = lambda k: {c: fr.obs[c] + k * {"t_air": 1.0, "rh_air": 4.0, "co2_air": 100.0}[c]
+                         for c in C.J_CHANNELS}
+    hob = np.unique(fr.block[fr.heldout])
+    weights = C.bootstrap_weights(len(hob), 200, 1)
+    j_before = C.objective(fr, shifted(2.0), "heldout")["J"]
+    top = _Judged("outdoor_co2", {"outdoor_co2": 60.0}, shifted(1.0), 0.0, 0.5, 0.4, 0.6, 1.0,
+                  10, 0)
+    runner = _Judged("sensor_offset_co2", {"sensor_offset_co2": 60.0}, shifted(1.0), 0.0, 0.49,
+                     0.4, 0.6, 1.0, 10, 0)
+
+    def pair_gives(sim):
+        fit = {"effect": runner.effect, "values": {**top.values, **runner.values}, "ok": True,
+               "sim": sim, "scoring_J": 0.0, "evaluations": 1, "failures": 0}
+        monkeypatch.setattr(glaudit.executor, "parallel_map", lambda *a, **k: [fit])
+        return _complementary(None, "", fr, top, runner, weights, hob, s, False, j_before)
+
+    assert pair_gives(shifted(1.0)) is None        # no better than the top candidate alone
+    step = pair_gives(shifted(0.3))                # removes most of what the top one leaves
+    assert step is not None and step[1] > 0.5 and step[2] > 0
 
 
 def _run_refused(args, capsys, *match):
@@ -275,11 +306,13 @@ def _benchmark():
 
 def test_benchmark_design_keeps_tuning_apart_and_covers_the_library():
     B = _benchmark()
-    rep, tun, dev = B.cases("reported"), B.cases("tuning"), B.cases("development")
+    rep = B.cases("reported")
+    others = {name: B.cases(name) for name in B.SPLITS if name != "reported"}
+    assert set(B.ARTIFACTS) == set(B.SPLITS)
     assert len(rep) >= 30
     # the reported windows are used by no other split, and no two splits share a window
-    assert not {c.context for c in rep} & {c.context for c in tun + dev}
-    assert not {c.context for c in dev} & {c.context for c in tun}
+    windows = [{c.context for c in cs} for cs in [rep, *others.values()]]
+    assert sum(map(len, windows)) == len(set().union(*windows))
     assert len({c.context.split("/")[0] for c in rep}) >= 2  # two editions
     for name in E.EFFECTS:
         hits = [(c.context, m) for c in rep if c.kind == "single" for n, m in c.effects
@@ -287,7 +320,7 @@ def test_benchmark_design_keeps_tuning_apart_and_covers_the_library():
         assert len({m for _, m in hits}) == 2 and len({cx for cx, _ in hits}) >= 2, name
     kinds = {c.kind for c in rep}
     assert kinds == {"single", "pair", "null", "ool"}
-    every = rep + tun + dev
+    every = rep + [c for cs in others.values() for c in cs]
     assert len({c.seed for c in every}) == len(every)  # no noise realisation reused
     assert len({c.key(B.Settings()) for c in rep}) == len(rep)
 
@@ -300,10 +333,15 @@ def test_benchmark_summary_counts_what_it_says():
     rows = [{**base, "kind": "single", "top1": True, "where_ok": True, "verdict": "leakage",
              "predicted_shrinkage": 0.5, "oracle_shrinkage": 0.55, "any_supported": True,
              "label": "leakage", "magnitude_rel_error": {"leakage": 0.1},
-             "oracle_ci_low": 0.4},
+             "oracle_ci_low": 0.4, "truth": {"leakage": 1e-4}, "ambiguous": []},
             {**base, "kind": "single", "top1": False, "where_ok": False, "verdict": "none",
              "predicted_shrinkage": 0.0, "oracle_shrinkage": 0.3, "any_supported": False,
-             "label": "lamp_power", "oracle_ci_low": -0.1},
+             "label": "lamp_power", "oracle_ci_low": -0.1, "truth": {"lamp_power": 150.0},
+             "ambiguous": ["sensor_offset_t", "lamp_power"]},
+            {**base, "kind": "single", "top1": False, "where_ok": True, "verdict": "leakage",
+             "predicted_shrinkage": 0.3, "oracle_shrinkage": 0.3, "any_supported": True,
+             "label": "vent_discharge", "oracle_ci_low": 0.2,
+             "truth": {"vent_discharge": 0.5}, "ambiguous": []},
             {**base, "kind": "null", "top1": None, "where_ok": None, "verdict": "none",
              "predicted_shrinkage": 0.0, "oracle_shrinkage": 0.0, "any_supported": True,
              "label": "null"},
@@ -311,14 +349,19 @@ def test_benchmark_summary_counts_what_it_says():
              "predicted_shrinkage": 0.2, "oracle_shrinkage": None, "any_supported": True,
              "label": "out-of-library:drift_t"}]
     s = B.summarise(rows, B.Settings())
-    assert s["top1_accuracy"] == 0.5 and s["where_accuracy"] == 0.5
-    assert s["top1_accuracy_detectable"] == 0.5 and s["unobservable_cases"] == 0
+    assert s["top1_accuracy"] == pytest.approx(1 / 3)
+    assert s["where_accuracy"] == pytest.approx(2 / 3)
+    assert s["top1_accuracy_detectable"] == pytest.approx(1 / 3)
+    assert s["unobservable_cases"] == 0
     # the lamp_power twin's oracle CI includes zero: the held-out half holds no evidence of it
-    assert (s["evident_cases"], s["top1_accuracy_evident"]) == (1, 1.0)
+    assert (s["evident_cases"], s["top1_accuracy_evident"]) == (2, 0.5)
+    # the vent_discharge twin named leakage (a confusion); the lamp_power one was a tie
+    assert s["misattributed_cases"] == 1
+    assert (s["ambiguous_cases"], s["ambiguous_with_truth"]) == (1, 1)
     assert (s["null_false_positives"], s["null_cases"]) == (1, 1)
     assert (s["ool_attributed"], s["ool_cases"]) == (1, 1)
     assert s["magnitude_rel_error_median"] == pytest.approx(0.1)
-    assert s["shrinkage_within_10pp"] == 0.5
+    assert s["shrinkage_within_10pp"] == pytest.approx(2 / 3)
     t = B.targets(s).set_index("metric")
     assert not t.loc["top1_accuracy", "met"] and not t.loc["null_false_positives", "met"]
     assert t.loc["seconds_per_diagnosis", "met"]

@@ -118,3 +118,27 @@ def test_committed_diagnoses_and_searches_are_current():
     want = source_fingerprint(K.SEARCH_CODE + ("gap/calibration.py", "gap/effects.py"))
     for f in (COMMITTED / "calibration_de").glob("*.json"):
         assert json.loads(f.read_text())[runcache.RECORD]["config"]["code"] == want, f
+
+
+def test_rekey_moves_an_entry_keeping_its_record_and_saying_why(tmp_path):
+    old_cfg, new_cfg = {"a": 1, "code": "old"}, {"a": 1, "code": "new"}
+    old = runcache.save("kind", old_cfg, {"x": 1.0, "verdict": {"effect": "leakage"}}, tmp_path)
+    before = runcache.entry_record("kind", old_cfg, tmp_path)
+    new = runcache.rekey("kind", old, new_cfg, "behaviour-neutral here",
+                         update={"extra": []}, cache=tmp_path)
+    assert not old.exists() and new == runcache.path("kind", new_cfg, tmp_path)
+    assert runcache.load("kind", new_cfg, tmp_path) == {"x": 1.0, "extra": [],
+                                                        "verdict": {"effect": "leakage"}}
+    rec = runcache.entry_record("kind", new_cfg, tmp_path)
+    assert rec["config"] == new_cfg and rec["commit"] == before["commit"]
+    assert rec["created"] == before["created"]
+    assert rec["rekeyed"] == [f"{old.stem} -> {new.stem}: behaviour-neutral here"]
+
+
+def test_rekey_refuses_an_entry_without_a_record(tmp_path):
+    bare = tmp_path / "kind" / "0123456789abcdef.json"
+    bare.parent.mkdir()
+    bare.write_text('{"x": 1}')
+    with pytest.raises(ConfigError, match="no 'cache' record"):
+        runcache.rekey("kind", bare, {"a": 1}, "note", cache=tmp_path)
+    assert bare.exists()

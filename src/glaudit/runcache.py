@@ -120,6 +120,31 @@ def save(kind: str, config: dict, payload: dict, cache: Path | str | None = None
     return target
 
 
+def rekey(kind: str, old: Path | str, new_config: dict, note: str, *, update: dict | None = None,
+          cache: Path | str | None = None) -> Path:
+    """Move the JSON entry ``old`` to the name of ``new_config`` after a source change that is
+    known not to alter it (the caller's claim, to be checked by recomputing at least one such
+    entry). ``update`` adds fields a fresh computation now writes. The record keeps its
+    original commit, versions and time, takes ``new_config`` and appends ``note`` to its
+    ``rekeyed`` list; the old file is removed only after the new one is written. Returns the
+    new path."""
+    from glaudit.safeio import atomic_write_text
+
+    old = Path(old)
+    body = _read(old)
+    rec = dict(body.pop(RECORD, None) or {})
+    if not rec:
+        raise ConfigError(f"cache entry {old} has no {RECORD!r} record; recompute it instead")
+    target = path(kind, new_config, cache)
+    rec["rekeyed"] = [*rec.get("rekeyed", []), f"{old.stem} -> {target.stem}: {note}"]
+    rec["config"] = new_config
+    body = jsonable({**body, **(update or {}), RECORD: rec})
+    atomic_write_text(target, json.dumps(body, default=str, allow_nan=False) + "\n")
+    if old.resolve() != target.resolve():
+        old.unlink()
+    return target
+
+
 def save_run_record(run: Path, config: dict) -> Path:
     """The record of a finished PPO run, as ``<run>/provenance.json``."""
     from glaudit.safeio import atomic_write_text

@@ -14,8 +14,11 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    per cell too, and the cosine similarity of its sensitivity pattern over the cells with the
    observed gap. The top candidate is *supported* when its shrinkage CI excludes zero, its
    shrinkage is at least ``min_shrinkage`` and it beats the runner-up by ``margin`` — or, when
-   it does not, the runner-up adds a significant further shrinkage on top of it (the two are
-   complementary, not alternatives). When the held-out gap does not exceed measurement noise
+   it does not, the runner-up, fitted on top of it, shrinks the held-out gap further than the
+   top candidate alone (by ``min_step_gain`` of J_before, CI excluding zero: the two are
+   complementary, not alternatives). Two candidates within the margin that are not
+   complementary are *ambiguous* (``verdict.ambiguous`` names them): neither is supported,
+   since the held-out data cannot tell them apart. When the held-out gap does not exceed measurement noise
    (J_before ≤ ``none_factor`` × J_noise) the existence of a gap is itself in question, and the
    top candidate must also pass a family-wise test: its one-sided block-bootstrap lower bound
    at ``family_alpha`` / (number of candidates) (Bonferroni over the library, from
@@ -306,6 +309,16 @@ def _forward_step(ctx, fp, fr, selected: dict, pool: list[str], current_sse, wei
     return None
 
 
+def _complementary(ctx, fp, fr, top: _Judged, runner: _Judged, weights, hob, settings,
+                   progress, j_before):
+    """The forward step that adds ``runner`` to ``top`` (the two within the margin), judged
+    against ``top`` alone: the pair is complementary only if it shrinks the held-out gap
+    further than the top candidate does. Returns the step or None."""
+    top_sse = C.block_sse(fr, top.sim, fr.heldout)
+    return _forward_step(ctx, fp, fr, dict(top.values), [runner.effect], top_sse, weights, hob,
+                         settings, progress, j_before)
+
+
 def input_tracking(ctx: Context, res: R.ReplayResult) -> list[dict]:
     """How well the replay reproduces the logged inputs that drive it (hourly, valid rows)."""
     out = []
@@ -371,6 +384,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     judged.sort(key=lambda c: (-c.shrinkage if np.isfinite(c.shrinkage) else np.inf, c.effect))
 
     selected: dict = {}
+    ambiguous: list = []
     support_note = ("no candidate passes (CI includes zero or shrinkage small; within noise, "
                     "the family-wise bound includes zero)")
     current_sim, current_sse = sim0, base_sse
@@ -386,16 +400,18 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                 support_note += (" (the gap is within measurement noise by J; the family-wise "
                                  f"bound over {len(chosen)} candidates is above zero)")
         else:
-            step = _forward_step(ctx, fp, fr, dict(top.values), [runner.effect], base_sse,
-                                 weights, hob, settings, progress, j_before)
-            if step is not None and runner.effect in step[0]["values"]:
+            step = _complementary(ctx, fp, fr, top, runner, weights, hob, settings, progress,
+                                  j_before)
+            if step is not None:
                 selected = dict(step[0]["values"])
                 current_sim = step[0]["sim"]
                 support_note = (f"within the margin of {runner.effect}, but the two are "
                                 "complementary (the pair shrinks the held-out gap further)")
             else:
+                ambiguous = [top.effect, runner.effect]
                 support_note = (f"ambiguous: within {settings.margin} of {runner.effect} and "
-                                "not complementary to it")
+                                "not complementary to it (the pair shrinks the held-out gap no "
+                                "further than the top candidate alone)")
         if selected:
             current_sse = C.block_sse(fr, current_sim, fr.heldout)
             while len(selected) < settings.max_effects:
@@ -459,7 +475,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                      for k, v in selected.items()],
         "support": support_note,
         "verdict": {"effect": verdict_effect, "where": where, "shrinkage": shrink,
-                    "explained_above_noise": explained},
+                    "explained_above_noise": explained, "ambiguous": ambiguous},
         "heldout_J": {"before": j_before, "after": j_after},
         "shrinkage": {"channels": [{"channel": c, "rmse_before": ch_before[f"rmse_{c.split('_')[0]}"],
                                     "rmse_after": ch_after[f"rmse_{c.split('_')[0]}"]}
