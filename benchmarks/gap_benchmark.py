@@ -25,7 +25,9 @@ Splits (each fixed before it was run; :data:`SPLITS` holds them):
 * **reported**: editions 2 and 3 on windows used by no other split, each the middle window of
   its trace (``agc2/Reference/d083/impute``, ``agc3-exp2/Koala/d022/impute``), the development
   design with noise seeds from 9001; declared in the commit that mended the complementarity
-  test, before any of its cases ran.
+  test (c6a9d0d). On development data that mend turned lucky picks into ties (three in
+  development, each including the withheld effect), and the cross-fitted tie-break was added
+  for them; both came before any case of this split ran.
 
 Each case's result is cached under ``build/gap_benchmark/`` by a hash of the case, the
 settings and the source of the replay and the gap engine, so an interrupted run resumes.
@@ -261,6 +263,10 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
            "top1": verdict["effect"] in truth if case.kind in ("single", "pair") else None,
            # two candidates the held-out data cannot tell apart (neither supported)
            "ambiguous": verdict.get("ambiguous", []),
+           # two alternatives within the margin on the held-out half, and which of them the
+           # cross-fitted evidence over the whole window supports (None: neither)
+           "tie": (diag.get("tie_break") or {}).get("effects", []),
+           "tie_resolved": (diag.get("tie_break") or {}).get("resolved"),
            "where": verdict["where"], "oracle_where": oracle_where,
            "where_strict": (verdict["where"] == oracle_where) if case.kind in ("single", "pair")
            else None,
@@ -324,6 +330,7 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
             if len(evident) else np.nan,
             "misattributed_cases": len(misattributed),
             "ambiguous_cases": int(sum(bool(a) for a in amb)),
+            "ties_resolved": int(lib.get("tie_resolved", pd.Series(dtype=object)).notna().sum()),
             "ambiguous_with_truth": int(sum(amb_truth)),
             "unobservable_cases": len(unobservable),
             "unobservable_said_none": int((unobservable.verdict == "none").sum()),

@@ -202,6 +202,38 @@ def test_two_candidates_within_the_margin_are_complementary_only_if_the_pair_bea
     assert step is not None and step[1] > 0.5 and step[2] > 0
 
 
+def test_a_tie_is_broken_by_cross_fitted_evidence_over_the_whole_window(ctx, monkeypatch):
+    """Each half predicted by the magnitude fitted on the other; the leader needs the margin,
+    a CI above zero and its own held-out support."""
+    import glaudit.executor
+    from glaudit.gap.diagnose import Settings, _Judged, cross_fitted, resolve_tie
+
+    s = Settings(n_jobs=1, n_boot=200)
+    fr = C.frame(ctx, s.block_hours)
+    scale = {"t_air": 1.0, "rh_air": 4.0, "co2_air": 100.0}
+    shifted = lambda k: {c: fr.obs[c] + k * scale[c] for c in C.J_CHANNELS}
+    cand = lambda name, sim, shrink=0.5, lo=0.3: _Judged(name, {name: 1.0}, sim, 0.0, shrink,
+                                                         lo, 0.7, 1.0, 10, 0)
+    reverse = {"a": shifted(0.0), "b": shifted(2.0)}  # refit on the held-out half
+
+    def parallel_map(fn, tasks, **kw):
+        return [{"effect": t[2], "values": {t[2]: 1.0}, "ok": True, "sim": reverse[t[2]],
+                 "scoring_J": 0.0, "evaluations": 1, "failures": 0} for t in tasks]
+
+    monkeypatch.setattr(glaudit.executor, "parallel_map", parallel_map)
+    a, b = cand("a", shifted(0.0)), cand("b", shifted(0.0))
+    cf = cross_fitted(None, "", fr, [a, b], shifted(2.0), s)
+    assert cf[0][0] == pytest.approx(1.0) and cf[0][1] == pytest.approx(1.0)
+    assert 0.2 < cf[1][0] < 0.4            # b removes the gap of the held-out hours only
+    assert resolve_tie(a, b, cf, True, s) is a
+    assert resolve_tie(b, a, cf[::-1], True, s) is a   # the runner-up can win
+    close = [(0.50, 0.3, 0.7), (0.49, 0.3, 0.7)]
+    assert resolve_tie(a, b, close, True, s) is None    # within the margin: still a tie
+    assert resolve_tie(a, b, [(0.5, -0.01, 0.9), (0.1, 0.0, 0.2)], True, s) is None
+    weak = cand("a", shifted(0.0), lo=-0.1)             # the leader's own held-out CI fails
+    assert resolve_tie(weak, b, cf, True, s) is None
+
+
 def _run_refused(args, capsys, *match):
     assert main(args) == 2
     err = capsys.readouterr().err
@@ -333,7 +365,8 @@ def test_benchmark_summary_counts_what_it_says():
     rows = [{**base, "kind": "single", "top1": True, "where_ok": True, "verdict": "leakage",
              "predicted_shrinkage": 0.5, "oracle_shrinkage": 0.55, "any_supported": True,
              "label": "leakage", "magnitude_rel_error": {"leakage": 0.1},
-             "oracle_ci_low": 0.4, "truth": {"leakage": 1e-4}, "ambiguous": []},
+             "oracle_ci_low": 0.4, "truth": {"leakage": 1e-4}, "ambiguous": [],
+             "tie_resolved": "leakage"},
             {**base, "kind": "single", "top1": False, "where_ok": False, "verdict": "none",
              "predicted_shrinkage": 0.0, "oracle_shrinkage": 0.3, "any_supported": False,
              "label": "lamp_power", "oracle_ci_low": -0.1, "truth": {"lamp_power": 150.0},
@@ -358,6 +391,7 @@ def test_benchmark_summary_counts_what_it_says():
     # the vent_discharge twin named leakage (a confusion); the lamp_power one was a tie
     assert s["misattributed_cases"] == 1
     assert (s["ambiguous_cases"], s["ambiguous_with_truth"]) == (1, 1)
+    assert s["ties_resolved"] == 1
     assert (s["null_false_positives"], s["null_cases"]) == (1, 1)
     assert (s["ool_attributed"], s["ool_cases"]) == (1, 1)
     assert s["magnitude_rel_error_median"] == pytest.approx(0.1)

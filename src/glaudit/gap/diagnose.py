@@ -16,9 +16,12 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    shrinkage is at least ``min_shrinkage`` and it beats the runner-up by ``margin`` — or, when
    it does not, the runner-up, fitted on top of it, shrinks the held-out gap further than the
    top candidate alone (by ``min_step_gain`` of J_before, CI excluding zero: the two are
-   complementary, not alternatives). Two candidates within the margin that are not
-   complementary are *ambiguous* (``verdict.ambiguous`` names them): neither is supported,
-   since the held-out data cannot tell them apart. When the held-out gap does not exceed measurement noise
+   complementary, not alternatives). Two within the margin that are not complementary are
+   alternatives that one half cannot tell apart: both are refitted on the held-out half and
+   judged on the scoring half, and the one whose shrinkage over the whole window, each half
+   predicted by the magnitude fitted on the other (:func:`cross_fitted`), is ahead by the
+   margin with a CI excluding zero is supported (``tie_break`` records both); otherwise the
+   two are *ambiguous* (``verdict.ambiguous`` names them) and neither is supported. When the held-out gap does not exceed measurement noise
    (J_before ≤ ``none_factor`` × J_noise) the existence of a gap is itself in question, and the
    top candidate must also pass a family-wise test: its one-sided block-bootstrap lower bound
    at ``family_alpha`` / (number of candidates) (Bonferroni over the library, from
@@ -121,8 +124,9 @@ def evaluate(ctx: Context, fp: str, values: dict) -> R.ReplayResult:
     return R.observe(raw, ctx, E.scenario(sensor).observe)
 
 
-def _fit(ctx, fp, fr, name, fixed, settings) -> tuple[float, float, int, int]:
-    """Fit one effect's magnitude on the scoring half with ``fixed`` effects held."""
+def _fit(ctx, fp, fr, name, fixed, settings, half="scoring") -> tuple[float, float, int, int]:
+    """Fit one effect's magnitude on ``half`` (the scoring half, or the held-out one for the
+    reverse fold of a tie) with ``fixed`` effects held."""
     from scipy.optimize import minimize_scalar
 
     e = E.get(name)
@@ -133,7 +137,7 @@ def _fit(ctx, fp, fr, name, fixed, settings) -> tuple[float, float, int, int]:
         if not res.ok:
             fails[0] += 1
             return PENALTY
-        j = C.objective(fr, C.simulated(res.hourly), "scoring")["J"]
+        j = C.objective(fr, C.simulated(res.hourly), half)["J"]
         return j if np.isfinite(j) else PENALTY
 
     r = minimize_scalar(lambda z: score(e.from_unit(z)), bounds=(0.0, 1.0), method="bounded",
@@ -145,17 +149,18 @@ def _fit(ctx, fp, fr, name, fixed, settings) -> tuple[float, float, int, int]:
     return float(best), j_best, int(r.nfev) + 1, fails[0]
 
 
-def fit_task(ctx: Context, fp: str, new: str, selected: dict, settings: Settings) -> dict:
-    """Fit ``new`` with the ``selected`` effects held, then refit each selected one with the
-    others held (one coordinate sweep). Returns the magnitudes and the simulated hourly
-    channels."""
+def fit_task(ctx: Context, fp: str, new: str, selected: dict, settings: Settings,
+             half: str = "scoring") -> dict:
+    """Fit ``new`` on ``half`` with the ``selected`` effects held, then refit each selected one
+    with the others held (one coordinate sweep). Returns the magnitudes and the simulated
+    hourly channels."""
     fr = C.frame(ctx, settings.block_hours)
     values = dict(selected)
-    v, j, nfev, fails = _fit(ctx, fp, fr, new, values, settings)
+    v, j, nfev, fails = _fit(ctx, fp, fr, new, values, settings, half)
     values[new] = v
     for name in selected:
         others = {k: x for k, x in values.items() if k != name}
-        v, j, n2, f2 = _fit(ctx, fp, fr, name, others, settings)
+        v, j, n2, f2 = _fit(ctx, fp, fr, name, others, settings, half)
         values[name] = v
         nfev, fails = nfev + n2, fails + f2
     res = evaluate(ctx, fp, values)
@@ -319,6 +324,46 @@ def _complementary(ctx, fp, fr, top: _Judged, runner: _Judged, weights, hob, set
                          settings, progress, j_before)
 
 
+def cross_fitted(ctx, fp, fr, cands: list, sim0: dict, settings: Settings, progress=False):
+    """Shrinkage of J over the *whole* window with each half predicted by a magnitude fitted on
+    the other: each candidate's scoring-half fit judged on the held-out hours, and its refit on
+    the held-out half judged on the scoring hours (two-fold cross-fitting). Used only to break a
+    tie on the held-out half, with twice its evidence. Returns per candidate (shrinkage,
+    ci_low, ci_high) with a block-bootstrap CI over every block of the window."""
+    from glaudit.executor import parallel_map
+
+    fits = parallel_map(fit_task, [(ctx, fp, c.effect, {}, settings, "heldout") for c in cands],
+                        n_jobs=settings.n_jobs, desc="tie: reverse fold", progress=progress)
+    blocks = np.unique(fr.block)
+    weights = C.bootstrap_weights(len(blocks), settings.n_boot, settings.seed + 3)
+    base = C.block_sse(fr, sim0, fr.rows("all"))
+    out = []
+    for c, f in zip(cands, fits):
+        if not f["ok"] or c.sim is None:
+            out.append((np.nan, np.nan, np.nan))
+            continue
+        sa, na = C.block_sse(fr, c.sim, fr.heldout)      # scoring-half fit, held-out hours
+        sb, nb = C.block_sse(fr, f["sim"], fr.scoring)   # held-out-half fit, scoring hours
+        out.append(C.shrinkage_ci(base, (sa + sb, na + nb), weights, blocks, settings.level))
+    return out
+
+
+def resolve_tie(top: _Judged, runner: _Judged, cf: list, gap_ok: bool,
+                settings: Settings) -> _Judged | None:
+    """The candidate of a tie that the cross-fitted evidence ``cf`` (:func:`cross_fitted`, one
+    (shrinkage, ci_low, ci_high) each) supports, or None: ahead by ``margin``, at least
+    ``min_shrinkage`` with a CI excluding zero, and passing the held-out support test itself."""
+    (s0, lo0, _), (s1, lo1, _) = cf
+    s0 = s0 if np.isfinite(s0) else -np.inf
+    s1 = s1 if np.isfinite(s1) else -np.inf
+    lead, s_lead, lo_lead, s_other = (top, s0, lo0, s1) if s0 >= s1 else (runner, s1, lo1, s0)
+    if (np.isfinite(s_lead) and np.isfinite(lo_lead) and lo_lead > 0
+            and s_lead >= settings.min_shrinkage and s_lead - s_other >= settings.margin
+            and _passes(lead, gap_ok, settings)):
+        return lead
+    return None
+
+
 def input_tracking(ctx: Context, res: R.ReplayResult) -> list[dict]:
     """How well the replay reproduces the logged inputs that drive it (hourly, valid rows)."""
     out = []
@@ -385,6 +430,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
 
     selected: dict = {}
     ambiguous: list = []
+    tie = None
     support_note = ("no candidate passes (CI includes zero or shrinkage small; within noise, "
                     "the family-wise bound includes zero)")
     current_sim, current_sse = sim0, base_sse
@@ -408,10 +454,29 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                 support_note = (f"within the margin of {runner.effect}, but the two are "
                                 "complementary (the pair shrinks the held-out gap further)")
             else:
-                ambiguous = [top.effect, runner.effect]
-                support_note = (f"ambiguous: within {settings.margin} of {runner.effect} and "
-                                "not complementary to it (the pair shrinks the held-out gap no "
-                                "further than the top candidate alone)")
+                # alternatives, not a pair: let both halves speak (cross-fitted)
+                cf = cross_fitted(ctx, fp, fr, [top, runner], sim0, settings, progress)
+                tie = {"effects": [top.effect, runner.effect],
+                       "crossfit_shrinkage": [cf[0][0], cf[1][0]],
+                       "crossfit_ci_low": [cf[0][1], cf[1][1]],
+                       "crossfit_ci_high": [cf[0][2], cf[1][2]], "resolved": None}
+                lead = resolve_tie(top, runner, cf, gap_ok, settings)
+                if lead is not None:
+                    other = runner if lead is top else top
+                    selected = dict(lead.values)
+                    current_sim = lead.sim
+                    tie["resolved"] = lead.effect
+                    support_note = (f"within {settings.margin} of {other.effect} on the "
+                                    "held-out half and not complementary to it; ahead of it by "
+                                    "the margin over the whole window, each half predicted by "
+                                    "the magnitude fitted on the other (cross-fitted)")
+                else:
+                    ambiguous = [top.effect, runner.effect]
+                    support_note = (f"ambiguous: within {settings.margin} of {runner.effect} "
+                                    "on the held-out half, not complementary to it (the pair "
+                                    "shrinks the gap no further than the top candidate alone), "
+                                    "and not ahead by the margin when cross-fitted over the "
+                                    "whole window")
         if selected:
             current_sse = C.block_sse(fr, current_sim, fr.heldout)
             while len(selected) < settings.max_effects:
@@ -474,6 +539,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         "selected": [{"effect": k, "magnitude": v, "units": E.get(k).units}
                      for k, v in selected.items()],
         "support": support_note,
+        "tie_break": tie,
         "verdict": {"effect": verdict_effect, "where": where, "shrinkage": shrink,
                     "explained_above_noise": explained, "ambiguous": ambiguous},
         "heldout_J": {"before": j_before, "after": j_after},
