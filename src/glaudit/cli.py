@@ -228,6 +228,9 @@ def cmd_diagnose(a) -> int:
           f"{diag['heldout_J']['after']:.3f} (shrinkage {v['shrinkage']:.1%})")
     for s in diag["selected"]:
         print(f"  selected {s['effect']} = {s['magnitude']:.4g} {s['units']}")
+    if v.get("ambiguous"):
+        print(f"  ambiguous: {' or '.join(v['ambiguous'])} (the window cannot tell them apart; "
+              "neither is supported)")
     print(f"wrote {a.out}/diagnosis.json")
     return 0
 
