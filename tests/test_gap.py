@@ -223,15 +223,46 @@ def test_a_tie_is_broken_by_cross_fitted_evidence_over_the_whole_window(ctx, mon
     monkeypatch.setattr(glaudit.executor, "parallel_map", parallel_map)
     a, b = cand("a", shifted(0.0)), cand("b", shifted(0.0))
     cf = cross_fitted(None, "", fr, [a, b], shifted(2.0), s)
-    assert cf[0][0] == pytest.approx(1.0) and cf[0][1] == pytest.approx(1.0)
-    assert 0.2 < cf[1][0] < 0.4            # b removes the gap of the held-out hours only
+    assert cf["shrinkage"][0] == pytest.approx(1.0) and cf["ci_low"][0] == pytest.approx(1.0)
+    assert 0.2 < cf["shrinkage"][1] < 0.4  # b removes the gap of the held-out hours only
+    d, d_lo, d_hi = cf["diff"]             # paired: a − b, one set of resamples
+    assert d == pytest.approx(cf["shrinkage"][0] - cf["shrinkage"][1]) and 0 < d_lo <= d <= d_hi
     assert resolve_tie(a, b, cf, True, s) is a
-    assert resolve_tie(b, a, cf[::-1], True, s) is a   # the runner-up can win
-    close = [(0.50, 0.3, 0.7), (0.49, 0.3, 0.7)]
-    assert resolve_tie(a, b, close, True, s) is None    # within the margin: still a tie
-    assert resolve_tie(a, b, [(0.5, -0.01, 0.9), (0.1, 0.0, 0.2)], True, s) is None
+    flipped = {"shrinkage": cf["shrinkage"][::-1], "ci_low": cf["ci_low"][::-1],
+               "ci_high": cf["ci_high"][::-1], "diff": (-d, -d_hi, -d_lo)}
+    assert resolve_tie(b, a, flipped, True, s) is a   # the runner-up can win
+    tie = lambda sh, lo, diff: {"shrinkage": sh, "ci_low": lo, "ci_high": [0.9, 0.9],
+                                "diff": diff}
+    # within the margin: still a tie
+    assert resolve_tie(a, b, tie([0.50, 0.49], [0.3, 0.3], (0.01, 0.005, 0.02)), True, s) is None
+    # ahead by the margin, but the paired difference's CI includes zero
+    assert resolve_tie(a, b, tie([0.50, 0.40], [0.3, 0.3], (0.10, -0.01, 0.2)), True, s) is None
+    # the leader's own cross-fitted CI includes zero
+    assert resolve_tie(a, b, tie([0.50, 0.10], [-0.01, 0.0], (0.4, 0.1, 0.6)), True, s) is None
     weak = cand("a", shifted(0.0), lo=-0.1)             # the leader's own held-out CI fails
     assert resolve_tie(weak, b, cf, True, s) is None
+
+
+def test_aliases_are_candidates_whose_fitted_predictions_lie_within_noise(ctx):
+    """Two effects that move the simulation alike (within alias_factor × J_noise) are named as
+    one group; a candidate that does not pass the support test itself is never an alias."""
+    from glaudit.gap.diagnose import Settings, _Judged, identifiability, prediction_distance
+
+    s = Settings(n_jobs=1)
+    fr = C.frame(ctx, s.block_hours)
+    scale = {"t_air": 1.0, "rh_air": 4.0, "co2_air": 100.0}
+    shifted = lambda k: {c: fr.obs[c] + k * scale[c] for c in C.J_CHANNELS}
+    # a shift of k in every channel is k (1/5 + 4/20 + 100/500) = 0.6 k in J
+    assert prediction_distance(fr, shifted(0.0), shifted(1.0)) == pytest.approx(0.6)
+    assert prediction_distance(fr, shifted(0.3), shifted(0.3)) == 0.0
+    cand = lambda name, sim, lo=0.3: _Judged(name, {name: 1.0}, sim, 0.0, 0.5, lo, 0.7, 1.0,
+                                             10, 0)
+    lead = cand("a", shifted(0.0))
+    others = [lead, cand("near", shifted(0.1)), cand("far", shifted(2.0)),
+              cand("weak", shifted(0.0), lo=-0.1), cand("chosen", shifted(0.0))]
+    ident = identifiability(fr, lead, others, {"a", "chosen"}, 0.2, True, s)
+    assert [(r["effect"], r["alias"]) for r in ident] == [("near", True), ("far", False)]
+    assert ident[0]["distance_over_noise"] == pytest.approx(0.3)
 
 
 def _run_refused(args, capsys, *match):
@@ -361,20 +392,28 @@ def test_benchmark_summary_counts_what_it_says():
     B = _benchmark()
     w = {"channel": "t_air", "regime": "night"}
     base = {"where": w, "oracle_where": w, "magnitude_rel_error": {}, "seconds": 2.0,
-            "heldout_J_before": 0.3, "J_noise": 0.05, "where_strict": True}
-    rows = [{**base, "kind": "single", "top1": True, "where_ok": True, "verdict": "leakage",
+            "heldout_J_before": 0.3, "J_noise": 0.05, "where_strict": True, "aliases": []}
+    rows = [{**base, "kind": "single", "top1": True, "top1_group": True, "where_ok": True, "verdict": "leakage",
              "predicted_shrinkage": 0.5, "oracle_shrinkage": 0.55, "any_supported": True,
              "label": "leakage", "magnitude_rel_error": {"leakage": 0.1},
              "oracle_ci_low": 0.4, "truth": {"leakage": 1e-4}, "ambiguous": [],
              "tie_resolved": "leakage"},
-            {**base, "kind": "single", "top1": False, "where_ok": False, "verdict": "none",
+            {**base, "kind": "single", "top1": False, "top1_group": False, "where_ok": False,
+             "verdict": "none",
              "predicted_shrinkage": 0.0, "oracle_shrinkage": 0.3, "any_supported": False,
              "label": "lamp_power", "oracle_ci_low": -0.1, "truth": {"lamp_power": 150.0},
              "ambiguous": ["sensor_offset_t", "lamp_power"]},
-            {**base, "kind": "single", "top1": False, "where_ok": True, "verdict": "leakage",
+            {**base, "kind": "single", "top1": False, "top1_group": False, "where_ok": True,
+             "verdict": "leakage",
              "predicted_shrinkage": 0.3, "oracle_shrinkage": 0.3, "any_supported": True,
              "label": "vent_discharge", "oracle_ci_low": 0.2,
              "truth": {"vent_discharge": 0.5}, "ambiguous": []},
+            # named the withheld effect's alias, as a group that holds it
+            {**base, "kind": "single", "top1": False, "top1_group": True, "where_ok": True,
+             "verdict": "wind_ventilation", "aliases": ["vent_discharge"],
+             "predicted_shrinkage": 0.35, "oracle_shrinkage": 0.4, "any_supported": True,
+             "label": "vent_discharge", "oracle_ci_low": 0.2,
+             "truth": {"vent_discharge": 0.6}, "ambiguous": []},
             {**base, "kind": "null", "top1": None, "where_ok": None, "verdict": "none",
              "predicted_shrinkage": 0.0, "oracle_shrinkage": 0.0, "any_supported": True,
              "label": "null"},
@@ -382,22 +421,26 @@ def test_benchmark_summary_counts_what_it_says():
              "predicted_shrinkage": 0.2, "oracle_shrinkage": None, "any_supported": True,
              "label": "out-of-library:drift_t"}]
     s = B.summarise(rows, B.Settings())
-    assert s["top1_accuracy"] == pytest.approx(1 / 3)
-    assert s["where_accuracy"] == pytest.approx(2 / 3)
-    assert s["top1_accuracy_detectable"] == pytest.approx(1 / 3)
+    assert (s["top1_accuracy"], s["top1_accuracy_strict"]) == (0.5, 0.25)
+    assert s["where_accuracy"] == pytest.approx(3 / 4)
+    assert (s["top1_accuracy_detectable"], s["top1_accuracy_detectable_strict"]) == (0.5, 0.25)
+    assert (s["alias_groups"], s["alias_groups_with_truth"], s["alias_group_size_mean"]) == \
+        (1, 1, 2.0)
     assert s["unobservable_cases"] == 0
     # the lamp_power twin's oracle CI includes zero: the held-out half holds no evidence of it
-    assert (s["evident_cases"], s["top1_accuracy_evident"]) == (2, 0.5)
-    # the vent_discharge twin named leakage (a confusion); the lamp_power one was a tie
+    assert (s["evident_cases"], s["top1_accuracy_evident"]) == (3, pytest.approx(2 / 3))
+    # one vent_discharge twin named leakage (a confusion; the other named its alias group);
+    # the lamp_power one was a tie
     assert s["misattributed_cases"] == 1
     assert (s["ambiguous_cases"], s["ambiguous_with_truth"]) == (1, 1)
     assert s["ties_resolved"] == 1
     assert (s["null_false_positives"], s["null_cases"]) == (1, 1)
     assert (s["ool_attributed"], s["ool_cases"]) == (1, 1)
     assert s["magnitude_rel_error_median"] == pytest.approx(0.1)
-    assert s["shrinkage_within_10pp"] == pytest.approx(2 / 3)
+    assert s["shrinkage_within_10pp"] == pytest.approx(3 / 4)
     t = B.targets(s).set_index("metric")
     assert not t.loc["top1_accuracy", "met"] and not t.loc["null_false_positives", "met"]
     assert t.loc["seconds_per_diagnosis", "met"]
     cm = B.confusion(rows)
+    assert cm.loc["vent_discharge", "wind_ventilation"] == 1
     assert cm.loc["leakage", "leakage"] == 1 and cm.loc["out-of-library", "leakage"] == 1

@@ -17,11 +17,20 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    it does not, the runner-up, fitted on top of it, shrinks the held-out gap further than the
    top candidate alone (by ``min_step_gain`` of J_before, CI excluding zero: the two are
    complementary, not alternatives). Two within the margin that are not complementary are
-   alternatives that one half cannot tell apart: both are refitted on the held-out half and
-   judged on the scoring half, and the one whose shrinkage over the whole window, each half
-   predicted by the magnitude fitted on the other (:func:`cross_fitted`), is ahead by the
-   margin with a CI excluding zero is supported (``tie_break`` records both); otherwise the
-   two are *ambiguous* (``verdict.ambiguous`` names them) and neither is supported. When the held-out gap does not exceed measurement noise
+   *aliases* when their fitted predictions lie within ``alias_factor`` × J_noise of each other
+   over the whole window (:func:`prediction_distance`): the window moves the simulation so
+   nearly alike under either (wind-driven ventilation and discharge coefficient when wind
+   dominates the stack effect, say) that no log with this noise tells them apart; the top
+   one is selected and the verdict names the group. Otherwise they are alternatives that one
+   half cannot tell apart: both are refitted on the held-out half and judged on the scoring
+   half, and the one whose shrinkage over the whole window, each half predicted by the
+   magnitude fitted on the other (:func:`cross_fitted`), is ahead by the margin, with its own
+   CI and the paired difference's CI excluding zero, is supported (``tie_break`` records
+   both); otherwise the two are *ambiguous* (``verdict.ambiguous`` names them) and neither is
+   supported. Whichever way the first effect is chosen, every other candidate that passes the
+   support test is compared with it (``identifiability``), and those within
+   ``alias_factor`` × J_noise are its aliases (``verdict.aliases``): the verdict names a group,
+   not one effect, when the data cannot. When the held-out gap does not exceed measurement noise
    (J_before ≤ ``none_factor`` × J_noise) the existence of a gap is itself in question, and the
    top candidate must also pass a family-wise test: its one-sided block-bootstrap lower bound
    at ``family_alpha`` / (number of candidates) (Bonferroni over the library, from
@@ -78,6 +87,7 @@ class Settings:
     family_alpha: float = 0.05    # within noise: family-wise one-sided level over the candidates
     n_boot_family: int = 20000    # resamples of the family-wise bound (its quantile is small)
     residual_factor: float = 1.5  # explained: held-out J_after <= residual_factor * J_noise
+    alias_factor: float = 0.5     # aliases: fitted predictions within this × J_noise
     max_effects: int = 3
     pool: int = 4                 # candidates tried at each forward step
     min_half_hours: int = 12      # valid hourly rows per half and channel
@@ -328,8 +338,10 @@ def cross_fitted(ctx, fp, fr, cands: list, sim0: dict, settings: Settings, progr
     """Shrinkage of J over the *whole* window with each half predicted by a magnitude fitted on
     the other: each candidate's scoring-half fit judged on the held-out hours, and its refit on
     the held-out half judged on the scoring hours (two-fold cross-fitting). Used only to break a
-    tie on the held-out half, with twice its evidence. Returns per candidate (shrinkage,
-    ci_low, ci_high) with a block-bootstrap CI over every block of the window."""
+    tie on the held-out half, with twice its evidence. Returns ``shrinkage``, ``ci_low`` and
+    ``ci_high`` per candidate, and ``diff`` = (point, ci_low, ci_high) of the paired difference
+    shrinkage[0] − shrinkage[1]; every CI from one block bootstrap over the window's blocks
+    (the same resamples for both candidates, so that the difference is paired)."""
     from glaudit.executor import parallel_map
 
     fits = parallel_map(fit_task, [(ctx, fp, c.effect, {}, settings, "heldout") for c in cands],
@@ -337,31 +349,85 @@ def cross_fitted(ctx, fp, fr, cands: list, sim0: dict, settings: Settings, progr
     blocks = np.unique(fr.block)
     weights = C.bootstrap_weights(len(blocks), settings.n_boot, settings.seed + 3)
     base = C.block_sse(fr, sim0, fr.rows("all"))
-    out = []
+    jb = C.j_from_sse(weights @ base[0][blocks], weights @ base[1][blocks])
+    q = (1 - settings.level) / 2
+    out = {"shrinkage": [], "ci_low": [], "ci_high": []}
+    boots = []
     for c, f in zip(cands, fits):
         if not f["ok"] or c.sim is None:
-            out.append((np.nan, np.nan, np.nan))
+            for k in out:
+                out[k].append(np.nan)
+            boots.append(None)
             continue
         sa, na = C.block_sse(fr, c.sim, fr.heldout)      # scoring-half fit, held-out hours
         sb, nb = C.block_sse(fr, f["sim"], fr.scoring)   # held-out-half fit, scoring hours
-        out.append(C.shrinkage_ci(base, (sa + sb, na + nb), weights, blocks, settings.level))
+        s, lo, hi = C.shrinkage_ci(base, (sa + sb, na + nb), weights, blocks, settings.level)
+        out["shrinkage"].append(s)
+        out["ci_low"].append(lo)
+        out["ci_high"].append(hi)
+        boots.append(1.0 - C.j_from_sse(weights @ (sa + sb)[blocks],
+                                        weights @ (na + nb)[blocks]) / jb)
+    diff = (np.nan, np.nan, np.nan)
+    if len(boots) == 2 and boots[0] is not None and boots[1] is not None:
+        d = boots[0] - boots[1]
+        d = d[np.isfinite(d)]
+        if len(d):
+            lo, hi = np.quantile(d, [q, 1 - q])
+            diff = (out["shrinkage"][0] - out["shrinkage"][1], float(lo), float(hi))
+    out["diff"] = tuple(float(x) for x in diff)
     return out
 
 
-def resolve_tie(top: _Judged, runner: _Judged, cf: list, gap_ok: bool,
+def resolve_tie(top: _Judged, runner: _Judged, cf: dict, gap_ok: bool,
                 settings: Settings) -> _Judged | None:
-    """The candidate of a tie that the cross-fitted evidence ``cf`` (:func:`cross_fitted`, one
-    (shrinkage, ci_low, ci_high) each) supports, or None: ahead by ``margin``, at least
-    ``min_shrinkage`` with a CI excluding zero, and passing the held-out support test itself."""
-    (s0, lo0, _), (s1, lo1, _) = cf
-    s0 = s0 if np.isfinite(s0) else -np.inf
-    s1 = s1 if np.isfinite(s1) else -np.inf
-    lead, s_lead, lo_lead, s_other = (top, s0, lo0, s1) if s0 >= s1 else (runner, s1, lo1, s0)
-    if (np.isfinite(s_lead) and np.isfinite(lo_lead) and lo_lead > 0
-            and s_lead >= settings.min_shrinkage and s_lead - s_other >= settings.margin
-            and _passes(lead, gap_ok, settings)):
+    """The candidate of a tie that the cross-fitted evidence ``cf`` (:func:`cross_fitted`)
+    supports, or None: ahead of the other by ``margin`` with the paired difference's CI
+    excluding zero, at least ``min_shrinkage`` with its own CI excluding zero, and passing the
+    held-out support test itself."""
+    d, d_lo, d_hi = cf["diff"]
+    if not np.isfinite(d):
+        return None
+    i, lead = (0, top) if d >= 0 else (1, runner)
+    lead_lo = d_lo if i == 0 else -d_hi   # CI of (leader − other)
+    s_lead, lo_lead = cf["shrinkage"][i], cf["ci_low"][i]
+    if (np.isfinite(lo_lead) and lo_lead > 0 and s_lead >= settings.min_shrinkage
+            and abs(d) >= settings.margin and lead_lo > 0 and _passes(lead, gap_ok, settings)):
         return lead
     return None
+
+
+def prediction_distance(fr: C.Frame, sim_a: dict, sim_b: dict) -> float:
+    """How far apart two simulations lie, in the units of J: Σ_c RMSE_c(a − b) / scale_c over
+    the valid hours of the whole window (0 = the same prediction)."""
+    rows = fr.rows("all")
+    total = 0.0
+    for c in C.J_CHANNELS:
+        m = rows & fr.valid[c] & np.isfinite(sim_a[c]) & np.isfinite(sim_b[c])
+        if m.any():
+            total += float(np.sqrt(np.mean((sim_a[c][m] - sim_b[c][m]) ** 2))) / C.SCALES[c]
+    return total
+
+
+def identifiability(fr: C.Frame, lead: _Judged, judged: list, exclude: set, j_noise: float,
+                    gap_ok: bool, settings: Settings) -> list[dict]:
+    """Every other candidate that passes the support test itself, with the distance of its
+    fitted simulation from the lead's (:func:`prediction_distance`, also over J_noise).
+    ``alias`` is true when that distance is within ``alias_factor`` × J_noise: in this window
+    the two effects move the simulation so nearly alike that no log with this measurement noise
+    can tell one from the other (their sensitivity patterns are near-collinear)."""
+    out = []
+    if lead.sim is None:
+        return out
+    for c in judged:
+        if c.effect == lead.effect or c.effect in exclude or c.sim is None \
+                or not _passes(c, gap_ok, settings):
+            continue
+        d = prediction_distance(fr, lead.sim, c.sim)
+        out.append({"effect": c.effect, "magnitude": c.values.get(c.effect),
+                    "heldout_shrinkage": c.shrinkage, "distance_J": d,
+                    "distance_over_noise": d / j_noise if j_noise > 0 else np.inf,
+                    "alias": bool(d <= settings.alias_factor * j_noise)})
+    return out
 
 
 def input_tracking(ctx: Context, res: R.ReplayResult) -> list[dict]:
@@ -431,6 +497,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     selected: dict = {}
     ambiguous: list = []
     tie = None
+    lead = None  # the candidate whose fit the first selected effect is
     support_note = ("no candidate passes (CI includes zero or shrinkage small; within noise, "
                     "the family-wise bound includes zero)")
     current_sim, current_sse = sim0, base_sse
@@ -439,8 +506,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     if _passes(top, gap_ok, settings):
         if runner is None or not np.isfinite(runner.shrinkage) or \
                 top.shrinkage - runner.shrinkage >= settings.margin:
-            selected = dict(top.values)
-            current_sim = top.sim
+            selected, current_sim, lead = dict(top.values), top.sim, top
             support_note = "beats the runner-up by the margin"
             if not gap_ok:
                 support_note += (" (the gap is within measurement noise by J; the family-wise "
@@ -450,33 +516,42 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                                   j_before)
             if step is not None:
                 selected = dict(step[0]["values"])
-                current_sim = step[0]["sim"]
+                current_sim, lead = step[0]["sim"], top
                 support_note = (f"within the margin of {runner.effect}, but the two are "
                                 "complementary (the pair shrinks the held-out gap further)")
+            elif runner.sim is not None and _passes(runner, gap_ok, settings) and \
+                    prediction_distance(fr, top.sim, runner.sim) <= \
+                    settings.alias_factor * j_noise:
+                # aliases: the window cannot tell them apart; name the group (verdict.aliases)
+                selected, current_sim, lead = dict(top.values), top.sim, top
+                support_note = (f"within the margin of {runner.effect}, and the two are aliases "
+                                "in this window (their fitted predictions lie within "
+                                f"{settings.alias_factor} x J_noise of each other): the verdict "
+                                "names the group")
             else:
-                # alternatives, not a pair: let both halves speak (cross-fitted)
+                # alternatives the window can tell apart in principle: let both halves speak
                 cf = cross_fitted(ctx, fp, fr, [top, runner], sim0, settings, progress)
                 tie = {"effects": [top.effect, runner.effect],
-                       "crossfit_shrinkage": [cf[0][0], cf[1][0]],
-                       "crossfit_ci_low": [cf[0][1], cf[1][1]],
-                       "crossfit_ci_high": [cf[0][2], cf[1][2]], "resolved": None}
+                       "crossfit_shrinkage": cf["shrinkage"],
+                       "crossfit_ci_low": cf["ci_low"], "crossfit_ci_high": cf["ci_high"],
+                       "crossfit_difference": list(cf["diff"]), "resolved": None}
                 lead = resolve_tie(top, runner, cf, gap_ok, settings)
                 if lead is not None:
                     other = runner if lead is top else top
-                    selected = dict(lead.values)
-                    current_sim = lead.sim
+                    selected, current_sim = dict(lead.values), lead.sim
                     tie["resolved"] = lead.effect
                     support_note = (f"within {settings.margin} of {other.effect} on the "
                                     "held-out half and not complementary to it; ahead of it by "
                                     "the margin over the whole window, each half predicted by "
-                                    "the magnitude fitted on the other (cross-fitted)")
+                                    "the magnitude fitted on the other (cross-fitted), with "
+                                    "the paired difference's CI above zero")
                 else:
                     ambiguous = [top.effect, runner.effect]
                     support_note = (f"ambiguous: within {settings.margin} of {runner.effect} "
                                     "on the held-out half, not complementary to it (the pair "
                                     "shrinks the gap no further than the top candidate alone), "
-                                    "and not ahead by the margin when cross-fitted over the "
-                                    "whole window")
+                                    "not aliases, and not ahead by the margin with a paired CI "
+                                    "above zero when cross-fitted over the whole window")
         if selected:
             current_sse = C.block_sse(fr, current_sim, fr.heldout)
             while len(selected) < settings.max_effects:
@@ -495,6 +570,9 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                 current_sse = C.block_sse(fr, current_sim, fr.heldout)
     for c in judged:
         c.supported = c.effect in selected
+    ident = (identifiability(fr, lead, judged, set(selected), j_noise, gap_ok, settings)
+             if lead is not None else [])
+    aliases = [a["effect"] for a in ident if a["alias"]]
 
     ch_after = C.objective(fr, current_sim, "heldout")
     j_after = ch_after["J"]
@@ -541,7 +619,9 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         "support": support_note,
         "tie_break": tie,
         "verdict": {"effect": verdict_effect, "where": where, "shrinkage": shrink,
-                    "explained_above_noise": explained, "ambiguous": ambiguous},
+                    "explained_above_noise": explained, "ambiguous": ambiguous,
+                    "aliases": aliases},
+        "identifiability": ident,
         "heldout_J": {"before": j_before, "after": j_after},
         "shrinkage": {"channels": [{"channel": c, "rmse_before": ch_before[f"rmse_{c.split('_')[0]}"],
                                     "rmse_after": ch_after[f"rmse_{c.split('_')[0]}"]}
