@@ -283,8 +283,11 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
                               ({verdict["effect"], *verdict.get("aliases", [])} & set(truth)))
            if case.kind in ("single", "pair") else None,
            "aliases": verdict.get("aliases", []),
-           "identifiability": [{k: a[k] for k in ("effect", "distance_over_noise", "alias")}
+           "identifiability": [{k: a[k] for k in ("effect", "distance_over_noise",
+                                                   "relative_distance", "alias")}
                                for a in diag.get("identifiability", [])],
+           "tie_alias": tie.get("alias"), "tie_relative_distance": tie.get("relative_distance"),
+           "tie_distance_over_noise": tie.get("distance_over_noise"),
            # two candidates the held-out data cannot tell apart (neither supported)
            "ambiguous": verdict.get("ambiguous", []),
            # two alternatives within the margin on the held-out half, and which of them the

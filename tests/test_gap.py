@@ -243,10 +243,12 @@ def test_a_tie_is_broken_by_cross_fitted_evidence_over_the_whole_window(ctx, mon
     assert resolve_tie(weak, b, cf, True, s) is None
 
 
-def test_aliases_are_candidates_whose_fitted_predictions_lie_within_noise(ctx):
-    """Two effects that move the simulation alike (within alias_factor × J_noise) are named as
-    one group; a candidate that does not pass the support test itself is never an alias."""
-    from glaudit.gap.diagnose import Settings, _Judged, identifiability, prediction_distance
+def test_aliases_are_candidates_that_reproduce_the_leads_change(ctx):
+    """A candidate whose fitted prediction reproduces all but ``alias_ratio`` of the lead's
+    change is its alias (the two are named as one group); one that does not pass the support
+    test itself, or is already selected, is never compared."""
+    from glaudit.gap.diagnose import (Settings, _Judged, alias_measures, identifiability,
+                                      prediction_distance)
 
     s = Settings(n_jobs=1)
     fr = C.frame(ctx, s.block_hours)
@@ -255,14 +257,18 @@ def test_aliases_are_candidates_whose_fitted_predictions_lie_within_noise(ctx):
     # a shift of k in every channel is k (1/5 + 4/20 + 100/500) = 0.6 k in J
     assert prediction_distance(fr, shifted(0.0), shifted(1.0)) == pytest.approx(0.6)
     assert prediction_distance(fr, shifted(0.3), shifted(0.3)) == 0.0
+    m = alias_measures(fr, shifted(1.0), shifted(0.9), shifted(0.0), 0.2)
+    assert m["distance_J"] == pytest.approx(0.06)
+    assert m["distance_over_noise"] == pytest.approx(0.3)
+    assert m["relative_distance"] == pytest.approx(0.1)
     cand = lambda name, sim, lo=0.3: _Judged(name, {name: 1.0}, sim, 0.0, 0.5, lo, 0.7, 1.0,
                                              10, 0)
-    lead = cand("a", shifted(0.0))
-    others = [lead, cand("near", shifted(0.1)), cand("far", shifted(2.0)),
-              cand("weak", shifted(0.0), lo=-0.1), cand("chosen", shifted(0.0))]
-    ident = identifiability(fr, lead, others, {"a", "chosen"}, 0.2, True, s)
+    lead = cand("a", shifted(1.0))
+    others = [lead, cand("near", shifted(0.9)), cand("far", shifted(0.5)),
+              cand("weak", shifted(1.0), lo=-0.1), cand("chosen", shifted(1.0))]
+    ident = identifiability(fr, lead, others, {"a", "chosen"}, shifted(0.0), 0.2, True, s)
     assert [(r["effect"], r["alias"]) for r in ident] == [("near", True), ("far", False)]
-    assert ident[0]["distance_over_noise"] == pytest.approx(0.3)
+    assert ident[1]["relative_distance"] == pytest.approx(0.5)
 
 
 def _run_refused(args, capsys, *match):

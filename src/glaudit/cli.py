@@ -228,6 +228,11 @@ def cmd_diagnose(a) -> int:
           f"{diag['heldout_J']['after']:.3f} (shrinkage {v['shrinkage']:.1%})")
     for s in diag["selected"]:
         print(f"  selected {s['effect']} = {s['magnitude']:.4g} {s['units']}")
+    if v.get("aliases"):
+        first = diag["selected"][0]["effect"]
+        print(f"  aliases of {first}: {', '.join(v['aliases'])} (their fitted predictions lie "
+              f"within {diag['settings']['alias_factor']} x the noise J of its; this window "
+              "cannot tell them apart, so read the verdict as the group)")
     if v.get("ambiguous"):
         print(f"  ambiguous: {' or '.join(v['ambiguous'])} (the window cannot tell them apart; "
               "neither is supported)")

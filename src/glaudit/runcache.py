@@ -110,14 +110,18 @@ def entry_record(kind: str, config: dict, cache: Path | str | None = None) -> di
 
 def save(kind: str, config: dict, payload: dict, cache: Path | str | None = None) -> Path:
     """Write ``payload`` with its record as ``<kind>/<key>.json``, atomically."""
-    from glaudit.safeio import atomic_write_text
-
     if RECORD in payload:
         raise ValueError(f"payload field {RECORD!r} is reserved for the cache record")
     target = path(kind, config, cache)
-    body = jsonable({**payload, RECORD: record(config)})
-    atomic_write_text(target, json.dumps(body, default=str, allow_nan=False) + "\n")
+    _write(target, {**payload, RECORD: record(config)})
     return target
+
+
+def _write(target: Path, body: dict) -> None:
+    """One entry as strict JSON (no NaN), atomically."""
+    from glaudit.safeio import atomic_write_text
+
+    atomic_write_text(target, json.dumps(jsonable(body), default=str, allow_nan=False) + "\n")
 
 
 def rekey(kind: str, old: Path | str, new_config: dict, note: str, *, update: dict | None = None,
@@ -128,8 +132,6 @@ def rekey(kind: str, old: Path | str, new_config: dict, note: str, *, update: di
     original commit, versions and time, takes ``new_config`` and appends ``note`` to its
     ``rekeyed`` list; the old file is removed only after the new one is written. Returns the
     new path."""
-    from glaudit.safeio import atomic_write_text
-
     old = Path(old)
     body = _read(old)
     rec = dict(body.pop(RECORD, None) or {})
@@ -138,8 +140,7 @@ def rekey(kind: str, old: Path | str, new_config: dict, note: str, *, update: di
     target = path(kind, new_config, cache)
     rec["rekeyed"] = [*rec.get("rekeyed", []), f"{old.stem} -> {target.stem}: {note}"]
     rec["config"] = new_config
-    body = jsonable({**body, **(update or {}), RECORD: rec})
-    atomic_write_text(target, json.dumps(body, default=str, allow_nan=False) + "\n")
+    _write(target, {**body, **(update or {}), RECORD: rec})
     if old.resolve() != target.resolve():
         old.unlink()
     return target

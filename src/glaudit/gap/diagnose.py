@@ -17,20 +17,20 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    it does not, the runner-up, fitted on top of it, shrinks the held-out gap further than the
    top candidate alone (by ``min_step_gain`` of J_before, CI excluding zero: the two are
    complementary, not alternatives). Two within the margin that are not complementary are
-   *aliases* when their fitted predictions lie within ``alias_factor`` × J_noise of each other
-   over the whole window (:func:`prediction_distance`): the window moves the simulation so
-   nearly alike under either (wind-driven ventilation and discharge coefficient when wind
-   dominates the stack effect, say) that no log with this noise tells them apart; the top
-   one is selected and the verdict names the group. Otherwise they are alternatives that one
+   *aliases* when the runner-up, fitted, reproduces all but ``alias_ratio`` of the top
+   candidate's change to the simulation over the whole window (:func:`alias_measures`, in the
+   units of J): the window moves the simulation so nearly alike under either (wind-driven
+   ventilation and discharge coefficient when wind dominates the stack effect, say) that its
+   log cannot tell them apart; the top one is selected and the verdict names the group. Otherwise they are alternatives that one
    half cannot tell apart: both are refitted on the held-out half and judged on the scoring
    half, and the one whose shrinkage over the whole window, each half predicted by the
    magnitude fitted on the other (:func:`cross_fitted`), is ahead by the margin, with its own
    CI and the paired difference's CI excluding zero, is supported (``tie_break`` records
    both); otherwise the two are *ambiguous* (``verdict.ambiguous`` names them) and neither is
    supported. Whichever way the first effect is chosen, every other candidate that passes the
-   support test is compared with it (``identifiability``), and those within
-   ``alias_factor`` × J_noise are its aliases (``verdict.aliases``): the verdict names a group,
-   not one effect, when the data cannot. When the held-out gap does not exceed measurement noise
+   support test is compared with it (``identifiability``), and those within ``alias_ratio``
+   are its aliases (``verdict.aliases``): the verdict names a group, not one effect, when the
+   data cannot. When the held-out gap does not exceed measurement noise
    (J_before ≤ ``none_factor`` × J_noise) the existence of a gap is itself in question, and the
    top candidate must also pass a family-wise test: its one-sided block-bootstrap lower bound
    at ``family_alpha`` / (number of candidates) (Bonferroni over the library, from
@@ -87,7 +87,7 @@ class Settings:
     family_alpha: float = 0.05    # within noise: family-wise one-sided level over the candidates
     n_boot_family: int = 20000    # resamples of the family-wise bound (its quantile is small)
     residual_factor: float = 1.5  # explained: held-out J_after <= residual_factor * J_noise
-    alias_factor: float = 0.5     # aliases: fitted predictions within this × J_noise
+    alias_ratio: float = 0.25     # aliases: one reproduces all but this share of the other's change
     max_effects: int = 3
     pool: int = 4                 # candidates tried at each forward step
     min_half_hours: int = 12      # valid hourly rows per half and channel
@@ -408,13 +408,29 @@ def prediction_distance(fr: C.Frame, sim_a: dict, sim_b: dict) -> float:
     return total
 
 
-def identifiability(fr: C.Frame, lead: _Judged, judged: list, exclude: set, j_noise: float,
-                    gap_ok: bool, settings: Settings) -> list[dict]:
-    """Every other candidate that passes the support test itself, with the distance of its
-    fitted simulation from the lead's (:func:`prediction_distance`, also over J_noise).
-    ``alias`` is true when that distance is within ``alias_factor`` × J_noise: in this window
-    the two effects move the simulation so nearly alike that no log with this measurement noise
-    can tell one from the other (their sensitivity patterns are near-collinear)."""
+def alias_measures(fr: C.Frame, sim_a: dict, sim_b: dict, sim0: dict, j_noise: float) -> dict:
+    """How far two candidates' fitted predictions lie apart: in J (``distance_J``), over the
+    measurement-noise J (``distance_over_noise``) and as a share of the size of the first one's
+    change to the default simulation (``relative_distance``: 0 = the second reproduces the
+    first's change exactly, 1 = it reproduces none of it)."""
+    d = prediction_distance(fr, sim_a, sim_b)
+    size = prediction_distance(fr, sim_a, sim0)
+    return {"distance_J": d, "distance_over_noise": d / j_noise if j_noise > 0 else np.inf,
+            "relative_distance": d / size if size > 0 else np.inf}
+
+
+def is_alias(m: dict, settings: Settings) -> bool:
+    """Aliases: the second candidate reproduces all but ``alias_ratio`` of the first one's
+    change (their sensitivity patterns over the window are near-collinear)."""
+    return bool(m["relative_distance"] <= settings.alias_ratio)
+
+
+def identifiability(fr: C.Frame, lead: _Judged, judged: list, exclude: set, sim0: dict,
+                    j_noise: float, gap_ok: bool, settings: Settings) -> list[dict]:
+    """Every other candidate that passes the support test itself, with how far its fitted
+    prediction lies from the lead's (:func:`alias_measures`); ``alias`` (:func:`is_alias`)
+    when this window moves the simulation so nearly alike under either that its log cannot
+    tell one from the other."""
     out = []
     if lead.sim is None:
         return out
@@ -422,11 +438,9 @@ def identifiability(fr: C.Frame, lead: _Judged, judged: list, exclude: set, j_no
         if c.effect == lead.effect or c.effect in exclude or c.sim is None \
                 or not _passes(c, gap_ok, settings):
             continue
-        d = prediction_distance(fr, lead.sim, c.sim)
+        m = alias_measures(fr, lead.sim, c.sim, sim0, j_noise)
         out.append({"effect": c.effect, "magnitude": c.values.get(c.effect),
-                    "heldout_shrinkage": c.shrinkage, "distance_J": d,
-                    "distance_over_noise": d / j_noise if j_noise > 0 else np.inf,
-                    "alias": bool(d <= settings.alias_factor * j_noise)})
+                    "heldout_shrinkage": c.shrinkage, **m, "alias": is_alias(m, settings)})
     return out
 
 
@@ -519,22 +533,25 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                 current_sim, lead = step[0]["sim"], top
                 support_note = (f"within the margin of {runner.effect}, but the two are "
                                 "complementary (the pair shrinks the held-out gap further)")
-            elif runner.sim is not None and _passes(runner, gap_ok, settings) and \
-                    prediction_distance(fr, top.sim, runner.sim) <= \
-                    settings.alias_factor * j_noise:
+            else:
+                pair = (alias_measures(fr, top.sim, runner.sim, sim0, j_noise)
+                        if runner.sim is not None else None)
+                tie = {"effects": [top.effect, runner.effect], **(pair or {}),
+                       "alias": bool(pair is not None and _passes(runner, gap_ok, settings)
+                                     and is_alias(pair, settings)), "resolved": None}
+            if tie is not None and tie["alias"]:
                 # aliases: the window cannot tell them apart; name the group (verdict.aliases)
                 selected, current_sim, lead = dict(top.values), top.sim, top
                 support_note = (f"within the margin of {runner.effect}, and the two are aliases "
-                                "in this window (their fitted predictions lie within "
-                                f"{settings.alias_factor} x J_noise of each other): the verdict "
-                                "names the group")
-            else:
+                                f"in this window (fitted, it reproduces all but "
+                                f"{tie['relative_distance']:.0%} of the top one's change): the "
+                                "verdict names the group")
+            elif tie is not None:
                 # alternatives the window can tell apart in principle: let both halves speak
                 cf = cross_fitted(ctx, fp, fr, [top, runner], sim0, settings, progress)
-                tie = {"effects": [top.effect, runner.effect],
-                       "crossfit_shrinkage": cf["shrinkage"],
-                       "crossfit_ci_low": cf["ci_low"], "crossfit_ci_high": cf["ci_high"],
-                       "crossfit_difference": list(cf["diff"]), "resolved": None}
+                tie.update({"crossfit_shrinkage": cf["shrinkage"],
+                            "crossfit_ci_low": cf["ci_low"], "crossfit_ci_high": cf["ci_high"],
+                            "crossfit_difference": list(cf["diff"])})
                 lead = resolve_tie(top, runner, cf, gap_ok, settings)
                 if lead is not None:
                     other = runner if lead is top else top
@@ -570,7 +587,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                 current_sse = C.block_sse(fr, current_sim, fr.heldout)
     for c in judged:
         c.supported = c.effect in selected
-    ident = (identifiability(fr, lead, judged, set(selected), j_noise, gap_ok, settings)
+    ident = (identifiability(fr, lead, judged, set(selected), sim0, j_noise, gap_ok, settings)
              if lead is not None else [])
     aliases = [a["effect"] for a in ident if a["alias"]]
 

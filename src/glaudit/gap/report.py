@@ -55,7 +55,9 @@ def candidates_figure(diag: dict):
     ax.set_yticks(y, cand["effect"], fontsize=8)
     ax.axvline(0, color="black", lw=0.6)
     ax.set_xlabel("held-out shrinkage of J (-), 95 % block-bootstrap CI")
-    ax.set_title(f"verdict: {diag['verdict']['effect']} (blue: supported)", fontsize=9)
+    aliases = diag["verdict"].get("aliases") or []
+    group = f" (aliases: {', '.join(aliases)})" if aliases else ""
+    ax.set_title(f"verdict: {diag['verdict']['effect']}{group} (blue: supported)", fontsize=9)
     fig.tight_layout()
     return fig
 

@@ -126,6 +126,9 @@ def window_row(ctx: Context, diag: dict) -> dict:
             "where": f"{v['where']['channel']}/{v['where']['regime']}",
             "shrinkage": v["shrinkage"], "explained_above_noise": v["explained_above_noise"],
             "selected": "+".join(f"{s['effect']}={s['magnitude']:.4g}" for s in diag["selected"]),
+            # effects this window cannot tell from the first selected one (its alias group)
+            "aliases": ",".join(v.get("aliases", [])),
+            "ambiguous": ",".join(v.get("ambiguous", [])),
             "top_candidate": top["effect"], "top_shrinkage": top["heldout_shrinkage"],
             "top_ci_low": top["ci_low"], "top_ci_high": top["ci_high"],
             "support": diag["support"]}
