@@ -30,12 +30,19 @@ Splits (each fixed before it was run; :data:`SPLITS` holds them):
   reverse (wind-driven exchange dominating the buoyancy term 5 to 13 times at open-vent
   hours): the two effects move the simulation alike, which led to the identifiability step
   (``verdict.aliases``) and to the paired CI of the cross-fitted tie-break; having been seen,
-  it is development data.
+  it is development data. Run with both (``alias_ratio`` 0.25 then), it gave top-1 0.90
+  (62 of 69; strict 0.83): the aliases of every group lay at 0.01–0.25 of the named effect's
+  change, every other supported candidate at 0.38 or more, so ``alias_ratio`` was fixed at
+  0.3 between them; four misses named the withheld effect but left 1.6× the noise J (the
+  noise J, estimated from the log's hour-to-hour changes, runs low on the smooth twins of
+  this window: its null twins' held-out J is 1.15–1.36× it), while removing 82–92 % of the
+  gap above noise, against at most 49 % on every out-of-library twin of development_2 and
+  development_3 where an effect was selected; hence ``min_explained`` 0.8.
 * **reported**: editions 1 and 3 on windows used by no other split, the middle windows of
   teams whose CO2 dosing is logged throughout (``agc1/Croperators/d058/impute``,
   ``agc3-exp1/CVA/d023/impute``), the development design with noise seeds from 13001;
-  declared, with ``alias_factor`` fixed, in the commit that added the identifiability step
-  and before any case of it ran.
+  declared in the commit that added the identifiability step, before any case of it ran,
+  and run with ``alias_ratio`` and ``min_explained`` fixed as above.
 
 Top-1 counts a hit when the verdict names the withheld effect, or names an alias group
 (``verdict.aliases``: candidates the window cannot tell from the named one, decided by the
@@ -350,8 +357,9 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
             "top1_accuracy_detectable_strict": float(detectable.top1.astype(bool).mean())
             if len(detectable) else np.nan,
             "alias_groups": int(sum(bool(a) for a in lib.aliases)),
-            "alias_groups_with_truth": int(sum(bool(a) and bool(set(a) & set(t)) for a, t in
-                                               zip(lib.aliases, lib.truth))),
+            # the group is the named effect and its aliases
+            "alias_groups_with_truth": int(sum(bool(a) and bool(g) for a, g in
+                                               zip(lib.aliases, lib.top1_group))),
             "alias_group_size_mean": float(np.mean([1 + len(a) for a in lib.aliases if a]))
             if any(bool(a) for a in lib.aliases) else np.nan,
             "where_accuracy_detectable": float(detectable.where_ok.astype(bool).mean())

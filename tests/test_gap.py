@@ -271,6 +271,18 @@ def test_aliases_are_candidates_that_reproduce_the_leads_change(ctx):
     assert ident[1]["relative_distance"] == pytest.approx(0.5)
 
 
+def test_verdict_names_an_effect_that_leaves_noise_or_removes_most_of_the_gap():
+    from glaudit.gap.diagnose import Settings, name_verdict
+
+    s = Settings()
+    sel = {"leakage": 1e-4, "sensor_offset_t": 0.5}
+    assert name_verdict(sel, True, 0.14, 0.1, 0.5, s) == "leakage"        # rest within 1.5x
+    assert name_verdict(sel, True, 0.16, 0.1, 0.85, s) == "leakage"       # removes 85 %
+    assert name_verdict(sel, True, 0.30, 0.1, 0.49, s) == "unexplained"   # half is left
+    assert name_verdict({}, True, 0.3, 0.1, 0.0, s) == "unexplained"
+    assert name_verdict({}, False, 0.11, 0.1, 0.0, s) == "none"
+
+
 def _run_refused(args, capsys, *match):
     assert main(args) == 2
     err = capsys.readouterr().err

@@ -42,9 +42,12 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    held-out J still falls by at least ``min_step_gain`` with a CI excluding zero.
 3. **How far.** Held-out J before and after, per channel and per cell. The verdict names the
    first selected effect when what is left of the held-out gap is within measurement noise,
-   J_after ≤ ``residual_factor`` × J_noise (J_noise from :mod:`glaudit.gap.noise`); otherwise
-   it is ``unexplained`` (the candidates and the selection still say what each removes, and
-   ``explained_above_noise`` = (J_before − J_after) / (J_before − J_noise) how much), and
+   J_after ≤ ``residual_factor`` × J_noise (J_noise from :mod:`glaudit.gap.noise`), or when
+   the selection removes at least ``min_explained`` of the gap above noise,
+   ``explained_above_noise`` = (J_before − J_after) / (J_before − J_noise) (J_noise is
+   estimated from the log's hour-to-hour changes and runs low on smooth logs, so a large gap
+   removed all but a noise-sized rest is judged by the share removed); otherwise it is
+   ``unexplained`` (the candidates and the selection still say what each removes), and
    ``none`` when nothing is supported and the gap is within measurement noise.
 """
 from __future__ import annotations
@@ -87,7 +90,8 @@ class Settings:
     family_alpha: float = 0.05    # within noise: family-wise one-sided level over the candidates
     n_boot_family: int = 20000    # resamples of the family-wise bound (its quantile is small)
     residual_factor: float = 1.5  # explained: held-out J_after <= residual_factor * J_noise
-    alias_ratio: float = 0.25     # aliases: one reproduces all but this share of the other's change
+    min_explained: float = 0.8    # ... or explained_above_noise >= min_explained
+    alias_ratio: float = 0.3      # aliases: reproduces all but this share of the lead's change
     max_effects: int = 3
     pool: int = 4                 # candidates tried at each forward step
     min_half_hours: int = 12      # valid hourly rows per half and channel
@@ -444,6 +448,19 @@ def identifiability(fr: C.Frame, lead: _Judged, judged: list, exclude: set, sim0
     return out
 
 
+def name_verdict(selected: dict, gap_ok: bool, j_after: float, j_noise: float,
+                 explained: float, settings: Settings) -> str:
+    """``verdict.effect``: the first selected effect when what is left is within noise
+    (J_after ≤ ``residual_factor`` × J_noise) or the selection removes at least
+    ``min_explained`` of the gap above noise; ``unexplained`` otherwise; with nothing
+    selected, ``none`` when the gap is within noise and ``unexplained`` when it is not."""
+    if not selected:
+        return "unexplained" if gap_ok else "none"
+    if j_after <= settings.residual_factor * j_noise or explained >= settings.min_explained:
+        return next(iter(selected))
+    return "unexplained"
+
+
 def input_tracking(ctx: Context, res: R.ReplayResult) -> list[dict]:
     """How well the replay reproduces the logged inputs that drive it (hourly, valid rows)."""
     out = []
@@ -595,12 +612,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     j_after = ch_after["J"]
     explained = (j_before - j_after) / (j_before - j_noise) if j_before > j_noise else 0.0
     where = C.where(gap_map)
-    if not selected:
-        verdict_effect = "none" if not gap_ok else "unexplained"
-    elif j_after <= settings.residual_factor * j_noise:
-        verdict_effect = next(iter(selected))
-    else:
-        verdict_effect = "unexplained"
+    verdict_effect = name_verdict(selected, gap_ok, j_after, j_noise, explained, settings)
     shrink = 1.0 - j_after / j_before if j_before > 0 else 0.0
     cell_rows = cell_shrinkage(fr, sim0, current_sim, weights, settings.level)
     candidates = []
