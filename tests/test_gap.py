@@ -105,14 +105,16 @@ def test_twin_diagnose_round_trip_names_the_withheld_effect(tmp_path, capsys):
                  "--out", str(out), "--n-jobs", "2"]) == 0
     d = json.loads((out / "diagnosis.json").read_text())
     assert d["verdict"]["effect"] == "sensor_offset_t"
-    assert d["verdict"]["ambiguous"] == []
+    assert d["verdict"]["ambiguous"] == [] and d["verdict"]["aliases"] == []
+    assert all(not a["alias"] and a["relative_distance"] > d["settings"]["alias_ratio"]
+               for a in d["identifiability"])
     assert d["selected"][0]["magnitude"] == pytest.approx(1.5, rel=0.2)
     assert d["heldout_J"]["after"] < d["heldout_J"]["before"]
     assert d["candidates"][0]["supported"] and not any(c["supported"] for c in d["candidates"][1:]
                                                         if c["effect"] not in
                                                         {s["effect"] for s in d["selected"]})
     for key in ("gap_map", "candidates", "selected", "verdict", "heldout_J", "settings",
-                "commit", "versions", "input_tracking", "channels"):
+                "commit", "versions", "input_tracking", "channels", "identifiability"):
         assert key in d
     g = d["gap_map"][0]
     assert {"channel", "regime", "share", "bias", "rmse", "n", "ci_low", "ci_high"} <= set(g)
@@ -269,6 +271,30 @@ def test_aliases_are_candidates_that_reproduce_the_leads_change(ctx):
     ident = identifiability(fr, lead, others, {"a", "chosen"}, shifted(0.0), 0.2, True, s)
     assert [(r["effect"], r["alias"]) for r in ident] == [("near", True), ("far", False)]
     assert ident[1]["relative_distance"] == pytest.approx(0.5)
+
+
+def test_on_a_windy_window_the_two_ventilation_coefficients_are_named_as_aliases(tmp_path,
+                                                                              capsys):
+    """GreenLight's vent flow is cDgh · opening · sqrt(buoyancy + cWgh · wind²): where wind
+    dominates (AGC3-exp2 Koala d022) a discharge-coefficient twin is reproduced almost exactly
+    by the wind coefficient, and the verdict names the group; on a calm window (AGC2 d001) it
+    is not, and the verdict names the effect alone."""
+    found = {}
+    for cid in ("agc3-exp2/Koala/d022/impute", CID):
+        twin, out = tmp_path / cid.split("/")[1] / "twin", tmp_path / cid.split("/")[1] / "d"
+        assert main(["twin", "--context", cid, "--effect", "vent_discharge=0.74", "--seed", "7",
+                     "--out", str(twin)]) == 0
+        assert main(["diagnose", "--data", str(twin), "--effects",
+                     "vent_discharge,wind_ventilation,leakage", "--out", str(out),
+                     "--n-jobs", "2"]) == 0
+        d = json.loads((out / "diagnosis.json").read_text())
+        wind = next(a for a in d["identifiability"] if a["effect"] == "wind_ventilation")
+        found[cid] = (d["verdict"]["effect"], d["verdict"]["aliases"], wind["relative_distance"])
+    effect, aliases, rel = found["agc3-exp2/Koala/d022/impute"]
+    assert effect in ("vent_discharge", "wind_ventilation") and rel < 0.1
+    assert {effect, *aliases} == {"vent_discharge", "wind_ventilation"}
+    assert found[CID][:2] == ("vent_discharge", []) and found[CID][2] > 0.3
+    assert "aliases of" in capsys.readouterr().out
 
 
 def test_verdict_names_an_effect_that_leaves_noise_or_removes_most_of_the_gap():

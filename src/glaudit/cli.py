@@ -230,9 +230,9 @@ def cmd_diagnose(a) -> int:
         print(f"  selected {s['effect']} = {s['magnitude']:.4g} {s['units']}")
     if v.get("aliases"):
         first = diag["selected"][0]["effect"]
-        print(f"  aliases of {first}: {', '.join(v['aliases'])} (their fitted predictions lie "
-              f"within {diag['settings']['alias_factor']} x the noise J of its; this window "
-              "cannot tell them apart, so read the verdict as the group)")
+        print(f"  aliases of {first}: {', '.join(v['aliases'])} (fitted, each reproduces all "
+              f"but {diag['settings']['alias_ratio']:.0%} of its change; this window cannot "
+              "tell them apart, so read the verdict as the group)")
     if v.get("ambiguous"):
         print(f"  ambiguous: {' or '.join(v['ambiguous'])} (the window cannot tell them apart; "
               "neither is supported)")
