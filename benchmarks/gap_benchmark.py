@@ -38,11 +38,28 @@ Splits (each fixed before it was run; :data:`SPLITS` holds them):
   this window: its null twins' held-out J is 1.15–1.36× it), while removing 82–92 % of the
   gap above noise, against at most 49 % on every out-of-library twin of development_2 and
   development_3 where an effect was selected; hence ``min_explained`` 0.8.
-* **reported**: editions 1 and 3 on windows used by no other split, the middle windows of
+* **development_4**: editions 1 and 3 on windows used by no other split, the middle windows of
   teams whose CO2 dosing is logged throughout (``agc1/Croperators/d058/impute``,
   ``agc3-exp1/CVA/d023/impute``), the development design with noise seeds from 13001;
-  declared in the commit that added the identifiability step, before any case of it ran,
-  and run with ``alias_ratio`` and ``min_explained`` fixed as above.
+  declared in the commit that added the identifiability step (2f90eeb) before any case of it
+  ran, and reported at 03916dc with ``alias_ratio`` and ``min_explained`` fixed as above:
+  top-1 0.88 on its 75 observable twins (strict 0.85), no misattribution. Of its nine misses,
+  three were ``none`` on gaps 1.0–1.13× the noise J and five selected the withheld effect but
+  stayed ``unexplained``; on its null twins the held-out J was 0.87–1.34× the noise J the
+  diagnosis estimated from the log's own hour-to-hour changes, which on these smooth twins is
+  0.70–1.19× the noise they carry. That led to estimating the noise from the hour-to-hour
+  changes of the residual against the default simulation
+  (:func:`glaudit.gap.noise.estimate_noise_sd`: 0.91–1.04× the carried noise on three null
+  twins of each of the nine windows of these splits). Having been seen, it is development
+  data; its committed outputs are those of 03916dc, when it was the reported split (their
+  ``split`` column says ``reported``).
+* **reported**: editions 1 and 3 on windows used by no other split, the middle windows of
+  teams used by no other split whose heating and CO2 dosing are logged throughout
+  (``agc1/iGrow/d058/impute``, ``agc3-exp1/MondayLettuce/d022/impute``), the development design
+  with noise seeds from 17001; declared in the commit that adopted the residual noise
+  estimate, after that estimate had been checked on the null and out-of-library twins of the
+  four development splits and before any case of this split ran. Every threshold of
+  ``Settings`` is as it was for development_4.
 
 Top-1 counts a hit when the verdict names the withheld effect, or names an alias group
 (``verdict.aliases``: candidates the window cannot tell from the named one, decided by the
@@ -113,15 +130,18 @@ SPLITS = {
                            (0.4, 0.8), REPORTED_PAIRS, 5001, "reported"),
     "development_3": Split(("agc2/Reference/d083/impute", "agc3-exp2/Koala/d022/impute"),
                            (0.4, 0.8), REPORTED_PAIRS, 9001, "reported"),
-    "reported": Split(("agc1/Croperators/d058/impute", "agc3-exp1/CVA/d023/impute"),
-                      (0.4, 0.8), REPORTED_PAIRS, 13001, "reported"),
+    "development_4": Split(("agc1/Croperators/d058/impute", "agc3-exp1/CVA/d023/impute"),
+                           (0.4, 0.8), REPORTED_PAIRS, 13001, "reported"),
+    "reported": Split(("agc1/iGrow/d058/impute", "agc3-exp1/MondayLettuce/d022/impute"),
+                      (0.4, 0.8), REPORTED_PAIRS, 17001, "reported"),
 }
 #: The artifact id and file stem of each split's tables and figure.
 ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
              "tuning": ("gap:benchmark_tuning", "gap_benchmark_tuning"),
              "development": ("gap:benchmark_development", "gap_benchmark_development"),
              "development_2": ("gap:benchmark_development_2", "gap_benchmark_development_2"),
-             "development_3": ("gap:benchmark_development_3", "gap_benchmark_development_3")}
+             "development_3": ("gap:benchmark_development_3", "gap_benchmark_development_3"),
+             "development_4": ("gap:benchmark_development_4", "gap_benchmark_development_4")}
 OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
     "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
                 1.5, 2.0),
@@ -335,7 +355,7 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
     evident = lib[(lib.oracle_shrinkage >= settings.min_shrinkage)
                   & (lib.oracle_ci_low.astype(float) > 0)]
     null, ool = df[df.kind == "null"], df[df.kind == "ool"]
-    amb = lib.get("ambiguous", pd.Series([[]] * len(lib), index=lib.index))
+    amb = lib.ambiguous
     amb_truth = [bool(set(a or []) & set(t)) for a, t in zip(amb, lib.truth)]
     # named a library effect that was not withheld (a confusion, not a refusal)
     misattributed = lib[~lib.verdict.isin(["none", "unexplained"])
@@ -372,7 +392,7 @@ def summarise(rows: list[dict], settings: Settings) -> dict:
             if len(evident) else np.nan,
             "misattributed_cases": len(misattributed),
             "ambiguous_cases": int(sum(bool(a) for a in amb)),
-            "ties_resolved": int(lib.get("tie_resolved", pd.Series(dtype=object)).notna().sum()),
+            "ties_resolved": int(lib.tie_resolved.notna().sum()),
             "ambiguous_with_truth": int(sum(amb_truth)),
             "unobservable_cases": len(unobservable),
             "unobservable_said_none": int((unobservable.verdict == "none").sum()),
@@ -426,6 +446,9 @@ def targets(summary: dict) -> pd.DataFrame:
 
 
 def confusion(rows: list[dict]) -> pd.DataFrame:
+    """Single-effect, null and out-of-library cases: withheld effect × verdict. A verdict that
+    names an alias group counts under its first-named effect, so a twin whose withheld effect
+    is the group's second member lies off the diagonal although top-1 counts it."""
     df = pd.DataFrame(rows)
     df = df[df.kind != "pair"]
     truth = np.where(df.kind == "ool", "out-of-library", df.label)
@@ -448,7 +471,7 @@ def confusion_figure(cm: pd.DataFrame, title: str):
             if cm.iat[i, j]:
                 ax.text(j, i, str(cm.iat[i, j]), ha="center", va="center", fontsize=7,
                         color="white" if cm.iat[i, j] > cm.to_numpy().max() / 2 else "black")
-    ax.set_xlabel("verdict of the diagnosis (cases)")
+    ax.set_xlabel("verdict of the diagnosis (cases; of an alias group, the first-named effect)")
     ax.set_ylabel("withheld effect of the twin")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()

@@ -142,14 +142,17 @@ def simulated(hourly: pd.DataFrame) -> dict:
     return sim
 
 
-def block_sse(fr: Frame, sim: dict, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per bootstrap block and J channel: sum of squared residuals (channel units) and count
-    over ``rows``; shapes (n_blocks, 3). Blocks are numbered over the whole window."""
+def block_sse(fr: Frame, sim: dict, rows: np.ndarray,
+              reference: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Per bootstrap block and J channel: sum of squared differences (channel units) between
+    ``sim`` and ``reference`` (default: the log, i.e. the residuals) and their count over the
+    valid ``rows``; shapes (n_blocks, 3). Blocks are numbered over the whole window."""
+    ref = fr.obs if reference is None else reference
     nb = int(fr.block.max()) + 1
     sse, cnt = np.zeros((nb, len(J_CHANNELS))), np.zeros((nb, len(J_CHANNELS)))
     for j, c in enumerate(J_CHANNELS):
-        m = rows & fr.valid[c] & np.isfinite(sim[c])
-        r2 = (sim[c][m] - fr.obs[c][m]) ** 2
+        m = rows & fr.valid[c] & np.isfinite(sim[c]) & np.isfinite(ref[c])
+        r2 = (sim[c][m] - ref[c][m]) ** 2
         np.add.at(sse[:, j], fr.block[m], r2)
         np.add.at(cnt[:, j], fr.block[m], 1.0)
     return sse, cnt
@@ -178,21 +181,33 @@ def bootstrap_weights(n_blocks: int, n_boot: int, seed: int) -> np.ndarray:
     return rng.multinomial(n_blocks, np.full(n_blocks, 1.0 / n_blocks), size=n_boot)
 
 
-def shrinkage_ci(before: tuple, after: tuple, weights: np.ndarray, blocks: np.ndarray,
-                 level: float = 0.95) -> tuple[float, float, float]:
-    """Held-out shrinkage 1 − J_after / J_before and its block-bootstrap CI. ``before`` and
-    ``after`` are (sse, cnt) of :func:`block_sse`; ``blocks`` selects the blocks that hold
-    held-out rows (resampled among themselves)."""
+def shrinkage_boot(before: tuple, after: tuple, weights: np.ndarray,
+                   blocks: np.ndarray) -> tuple[float, np.ndarray]:
+    """Shrinkage 1 − J_after / J_before and its block-bootstrap samples (one per row of
+    ``weights``; NaN where a resample has no hours). ``before`` and ``after`` are (sse, cnt) of
+    :func:`block_sse`; ``blocks`` selects the blocks that are resampled among themselves."""
     (sb, cb), (sa, ca_) = before, after
     sb, cb, sa, ca_ = sb[blocks], cb[blocks], sa[blocks], ca_[blocks]
     point = 1.0 - j_from_sse(sa.sum(0), ca_.sum(0)) / j_from_sse(sb.sum(0), cb.sum(0))
     jb = j_from_sse(weights @ sb, weights @ cb)
     ja = j_from_sse(weights @ sa, weights @ ca_)
-    boot = 1.0 - ja / jb
-    boot = boot[np.isfinite(boot)]
+    return float(point), 1.0 - ja / jb
+
+
+def quantile_ci(samples: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """The equal-tailed ``level`` interval of the finite ``samples`` (NaN, NaN if none)."""
+    x = samples[np.isfinite(samples)]
     q = (1 - level) / 2
-    lo, hi = (np.quantile(boot, [q, 1 - q]) if len(boot) else (np.nan, np.nan))
-    return float(point), float(lo), float(hi)
+    lo, hi = (np.quantile(x, [q, 1 - q]) if len(x) else (np.nan, np.nan))
+    return float(lo), float(hi)
+
+
+def shrinkage_ci(before: tuple, after: tuple, weights: np.ndarray, blocks: np.ndarray,
+                 level: float = 0.95) -> tuple[float, float, float]:
+    """Held-out shrinkage 1 − J_after / J_before and its block-bootstrap CI
+    (:func:`shrinkage_boot`, :func:`quantile_ci`)."""
+    point, boot = shrinkage_boot(before, after, weights, blocks)
+    return (point, *quantile_ci(boot, level))
 
 
 def cell_table(fr: Frame, sim: dict, rows: np.ndarray, *, n_boot: int = 1000, seed: int = 0,

@@ -45,8 +45,9 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    J_after ≤ ``residual_factor`` × J_noise (J_noise from :mod:`glaudit.gap.noise`), or when
    the selection removes at least ``min_explained`` of the gap above noise,
    ``explained_above_noise`` = (J_before − J_after) / (J_before − J_noise) (J_noise is
-   estimated from the log's hour-to-hour changes and runs low on smooth logs, so a large gap
-   removed all but a noise-sized rest is judged by the share removed); otherwise it is
+   estimated from the hour-to-hour changes of the residual against the default simulation,
+   :func:`glaudit.gap.noise.estimate_noise_sd`; a large gap of which all but a rest somewhat
+   above noise is removed is judged by the share removed); otherwise it is
    ``unexplained`` (the candidates and the selection still say what each removes), and
    ``none`` when nothing is supported and the gap is within measurement noise.
 """
@@ -64,7 +65,7 @@ from glaudit.data.contract import Context
 from glaudit.errors import DataError, GlauditError
 from glaudit.gap import cells as C
 from glaudit.gap import effects as E
-from glaudit.gap.noise import noise_j, noise_sd
+from glaudit.gap.noise import estimate_noise_sd, noise_j
 
 PENALTY = 1e3  # objective of a candidate whose replay failed (counted, never fatal)
 
@@ -353,8 +354,6 @@ def cross_fitted(ctx, fp, fr, cands: list, sim0: dict, settings: Settings, progr
     blocks = np.unique(fr.block)
     weights = C.bootstrap_weights(len(blocks), settings.n_boot, settings.seed + 3)
     base = C.block_sse(fr, sim0, fr.rows("all"))
-    jb = C.j_from_sse(weights @ base[0][blocks], weights @ base[1][blocks])
-    q = (1 - settings.level) / 2
     out = {"shrinkage": [], "ci_low": [], "ci_high": []}
     boots = []
     for c, f in zip(cands, fits):
@@ -365,19 +364,17 @@ def cross_fitted(ctx, fp, fr, cands: list, sim0: dict, settings: Settings, progr
             continue
         sa, na = C.block_sse(fr, c.sim, fr.heldout)      # scoring-half fit, held-out hours
         sb, nb = C.block_sse(fr, f["sim"], fr.scoring)   # held-out-half fit, scoring hours
-        s, lo, hi = C.shrinkage_ci(base, (sa + sb, na + nb), weights, blocks, settings.level)
+        s, boot = C.shrinkage_boot(base, (sa + sb, na + nb), weights, blocks)
+        lo, hi = C.quantile_ci(boot, settings.level)
         out["shrinkage"].append(s)
         out["ci_low"].append(lo)
         out["ci_high"].append(hi)
-        boots.append(1.0 - C.j_from_sse(weights @ (sa + sb)[blocks],
-                                        weights @ (na + nb)[blocks]) / jb)
+        boots.append(boot)
     diff = (np.nan, np.nan, np.nan)
     if len(boots) == 2 and boots[0] is not None and boots[1] is not None:
-        d = boots[0] - boots[1]
-        d = d[np.isfinite(d)]
-        if len(d):
-            lo, hi = np.quantile(d, [q, 1 - q])
-            diff = (out["shrinkage"][0] - out["shrinkage"][1], float(lo), float(hi))
+        lo, hi = C.quantile_ci(boots[0] - boots[1], settings.level)
+        if np.isfinite(lo):
+            diff = (out["shrinkage"][0] - out["shrinkage"][1], lo, hi)
     out["diff"] = tuple(float(x) for x in diff)
     return out
 
@@ -402,14 +399,11 @@ def resolve_tie(top: _Judged, runner: _Judged, cf: dict, gap_ok: bool,
 
 def prediction_distance(fr: C.Frame, sim_a: dict, sim_b: dict) -> float:
     """How far apart two simulations lie, in the units of J: Σ_c RMSE_c(a − b) / scale_c over
-    the valid hours of the whole window (0 = the same prediction)."""
-    rows = fr.rows("all")
-    total = 0.0
-    for c in C.J_CHANNELS:
-        m = rows & fr.valid[c] & np.isfinite(sim_a[c]) & np.isfinite(sim_b[c])
-        if m.any():
-            total += float(np.sqrt(np.mean((sim_a[c][m] - sim_b[c][m]) ** 2))) / C.SCALES[c]
-    return total
+    the valid hours of the whole window (0 = the same prediction; a channel with no hour in
+    common counts 0)."""
+    sse, cnt = C.block_sse(fr, sim_a, fr.rows("all"), reference=sim_b)
+    s, n = sse.sum(axis=0), cnt.sum(axis=0)
+    return float(C.j_from_sse(np.where(n > 0, s, 0.0), np.where(n > 0, n, 1.0)))
 
 
 def alias_measures(fr: C.Frame, sim_a: dict, sim_b: dict, sim0: dict, j_noise: float) -> dict:
@@ -430,11 +424,14 @@ def is_alias(m: dict, settings: Settings) -> bool:
 
 
 def identifiability(fr: C.Frame, lead: _Judged, judged: list, exclude: set, sim0: dict,
-                    j_noise: float, gap_ok: bool, settings: Settings) -> list[dict]:
+                    j_noise: float, gap_ok: bool, settings: Settings,
+                    known: dict | None = None) -> list[dict]:
     """Every other candidate that passes the support test itself, with how far its fitted
     prediction lies from the lead's (:func:`alias_measures`); ``alias`` (:func:`is_alias`)
     when this window moves the simulation so nearly alike under either that its log cannot
-    tell one from the other."""
+    tell one from the other. ``known``: effect -> its measures against the lead, already
+    computed (those of a tie's runner-up)."""
+    known = known or {}
     out = []
     if lead.sim is None:
         return out
@@ -442,7 +439,7 @@ def identifiability(fr: C.Frame, lead: _Judged, judged: list, exclude: set, sim0
         if c.effect == lead.effect or c.effect in exclude or c.sim is None \
                 or not _passes(c, gap_ok, settings):
             continue
-        m = alias_measures(fr, lead.sim, c.sim, sim0, j_noise)
+        m = known.get(c.effect) or alias_measures(fr, lead.sim, c.sim, sim0, j_noise)
         out.append({"effect": c.effect, "magnitude": c.values.get(c.effect),
                     "heldout_shrinkage": c.shrinkage, **m, "alias": is_alias(m, settings)})
     return out
@@ -505,7 +502,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         raise SolverError(f"{source or ctx.id}: the replay with default GreenLight failed "
                           f"({base.error}); nothing to diagnose")
     sim0 = C.simulated(base.hourly)
-    noise = noise_sd(ctx.indoor)
+    noise = estimate_noise_sd(fr.obs, fr.valid, sim0)
     j_noise = noise_j(noise)
     gap_map = C.cell_table(fr, sim0, fr.rows("all"), n_boot=settings.n_boot,
                            seed=settings.seed, level=settings.level)
@@ -528,6 +525,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     selected: dict = {}
     ambiguous: list = []
     tie = None
+    known = {}  # effect -> its alias measures against the top candidate, once computed
     lead = None  # the candidate whose fit the first selected effect is
     support_note = ("no candidate passes (CI includes zero or shrinkage small; within noise, "
                     "the family-wise bound includes zero)")
@@ -553,6 +551,8 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
             else:
                 pair = (alias_measures(fr, top.sim, runner.sim, sim0, j_noise)
                         if runner.sim is not None else None)
+                if pair is not None:
+                    known[runner.effect] = pair
                 tie = {"effects": [top.effect, runner.effect], **(pair or {}),
                        "alias": bool(pair is not None and _passes(runner, gap_ok, settings)
                                      and is_alias(pair, settings)), "resolved": None}
@@ -604,7 +604,8 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                 current_sse = C.block_sse(fr, current_sim, fr.heldout)
     for c in judged:
         c.supported = c.effect in selected
-    ident = (identifiability(fr, lead, judged, set(selected), sim0, j_noise, gap_ok, settings)
+    ident = (identifiability(fr, lead, judged, set(selected), sim0, j_noise, gap_ok, settings,
+                             known if lead is top else None)
              if lead is not None else [])
     aliases = [a["effect"] for a in ident if a["alias"]]
 

@@ -22,7 +22,7 @@ from glaudit.data.contract import Context, write_context_dir
 from glaudit.gap import effects as E
 from glaudit.gap.cells import J_CHANNELS
 from glaudit.gap.diagnose import SolverError
-from glaudit.gap.noise import PHI, ar1, noise_sd
+from glaudit.gap.noise import PHI, ar1, twin_noise_sd
 
 NOISE_CHOICES = ("default", "none")
 CLIP = {"t_air": (-np.inf, np.inf), "rh_air": (0.0, 100.0), "co2_air": (0.0, np.inf)}
@@ -47,7 +47,7 @@ def make_twin(ctx: Context, effects: dict | None = None, *, noise: str = "defaul
         indoor[c] = np.where(indoor[c].notna().to_numpy(), sim, np.nan)
     if log_change is not None:
         indoor = log_change(indoor)
-    sd = noise_sd(ctx.indoor)
+    sd = twin_noise_sd(ctx.indoor)
     rng = np.random.default_rng(seed)
     if noise == "default":
         for c in J_CHANNELS:
