@@ -34,8 +34,8 @@ Splits (each fixed before it was run; :data:`SPLITS` holds them):
   (62 of 69; strict 0.83): the aliases of every group lay at 0.01–0.25 of the named effect's
   change, every other supported candidate at 0.38 or more, so ``alias_ratio`` was fixed at
   0.3 between them; four misses named the withheld effect but left 1.6× the noise J (the
-  noise J, estimated from the log's hour-to-hour changes, runs low on the smooth twins of
-  this window: its null twins' held-out J is 1.15–1.36× it), while removing 82–92 % of the
+  noise J, then estimated from the log's own hour-to-hour changes, ran low on the smooth twins
+  of this window: its null twins' held-out J was 1.15–1.36× it), while removing 82–92 % of the
   gap above noise, against at most 49 % on every out-of-library twin of development_2 and
   development_3 where an effect was selected; hence ``min_explained`` 0.8.
 * **development_4**: editions 1 and 3 on windows used by no other split, the middle windows of
@@ -59,7 +59,10 @@ Splits (each fixed before it was run; :data:`SPLITS` holds them):
   with noise seeds from 17001; declared in the commit that adopted the residual noise
   estimate, after that estimate had been checked on the null and out-of-library twins of the
   four development splits and before any case of this split ran. Every threshold of
-  ``Settings`` is as it was for development_4.
+  ``Settings`` is as it was for development_4. Reported at 194601f: top-1 0.88 on its 77
+  observable twins (strict 0.87; 0.92 on the evident ones, 0.97 where the gap exceeds
+  ``none_factor`` × the noise J), no misattribution; seven of its nine misses are ``none`` on
+  twins whose whole gap is 0.82–1.17× the noise J.
 
 Top-1 counts a hit when the verdict names the withheld effect, or names an alias group
 (``verdict.aliases``: candidates the window cannot tell from the named one, decided by the
