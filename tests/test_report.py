@@ -114,3 +114,30 @@ def test_every_page_loads_without_console_errors_and_every_image_shows(site):
     finally:
         browser.quit()
         server.shutdown()
+
+
+def test_artifacts_made_by_a_script_are_listed_and_link_to_the_script(tmp_path):
+    """The gap benchmark's artifacts are made by ``benchmarks/gap_benchmark.py``, not by a
+    notebook: the index lists them, and their pages link to the script in the repository
+    instead of to a notebook page that does not exist."""
+    import pandas as pd
+
+    claims = pd.DataFrame(columns=["artifact", "notebook", "verdict"])
+    tables = tmp_path / "tables"
+    tables.mkdir()
+    (tables / "gap_benchmark.csv").write_text("a,b\n1,2\n")
+    site = tmp_path / "site"
+    for d in ("artifacts", "figures"):
+        (site / d).mkdir(parents=True)
+    entries = [{"id": "gap:benchmark", "path": "tables/gap_benchmark.csv",
+                "notebook": "benchmarks/gap_benchmark.py", "profile": "paper", "commit": "abc"}]
+    report._artifact_page(site, "gap:benchmark", entries, tmp_path, tables, claims)
+    page = (site / "artifacts" / "gap_benchmark.html").read_text()
+    assert "href='../../benchmarks/gap_benchmark.py'" in page and "notebooks/benchmarks" not in page
+    index = report._index([("00_data", "Data", "What data?", ["data:check"])], claims,
+                          {"00_data"}, {"benchmarks/gap_benchmark.py": ["gap:benchmark"]})
+    assert "Made by scripts" in index and "href='artifacts/gap_benchmark.html'" in index
+    assert "href='../benchmarks/gap_benchmark.py'" in index
+    assert "href='notebooks/00_data.html'" in index
+    assert not report._is_notebook("benchmarks/gap_benchmark.py")
+    assert report._is_notebook("11_sim2real_gap")

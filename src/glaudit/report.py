@@ -177,15 +177,34 @@ def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *
             by_id.setdefault(e["id"], []).append(e)
         for aid, es in sorted(by_id.items()):
             _artifact_page(site, aid, es, figures_dir, tables_dir, claims)
-        (site / "index.html").write_text(_index(rows, claims, {r[0] for r in rows}))
+        scripts: dict[str, list[str]] = {}
+        for aid, es in sorted(by_id.items()):
+            if not _is_notebook(es[0]["notebook"]):
+                scripts.setdefault(es[0]["notebook"], []).append(aid)
+        (site / "index.html").write_text(_index(rows, claims, {r[0] for r in rows}, scripts))
     return Path(out)
+
+
+def _is_notebook(maker: str) -> bool:
+    """Whether a manifest's ``notebook`` field names a notebook (a file stem such as
+    ``11_sim2real_gap``) rather than a script of the repository (``benchmarks/x.py``)."""
+    return "/" not in maker and not maker.endswith(".py")
+
+
+def _maker_link(maker: str, depth: int) -> str:
+    """A link to what made an artifact: its notebook's page, or the script in the repository
+    (``depth``: how many folders below the site's root the linking page lies)."""
+    if _is_notebook(maker):
+        href = "../" * depth + f"notebooks/{maker}.html"
+    else:
+        href = "../" * (depth + 1) + maker  # the site lives in the repository's docs/
+    return f"<a href='{html.escape(href)}'>{html.escape(maker)}</a>"
 
 
 def _artifact_page(site: Path, aid: str, entries: list[dict], figures_dir: Path,
                    tables_dir: Path, claims: pd.DataFrame) -> None:
     nb = entries[0]["notebook"]
-    parts = [f"<h1>{html.escape(aid)}</h1><p>made by <a href='../notebooks/{nb}.html'>{nb}"
-             f"</a> (profile {html.escape(entries[0].get('profile', ''))}, commit "
+    parts = [f"<h1>{html.escape(aid)}</h1><p>made by {_maker_link(nb, 1)} (profile {html.escape(entries[0].get('profile', ''))}, commit "
              f"<code>{html.escape(str(entries[0].get('commit', ''))[:12])}</code>)</p>"]
     for e in entries:
         name = Path(e["path"]).name
@@ -252,7 +271,11 @@ def _claims_table(c: pd.DataFrame) -> str:
             f"<th>reason</th></tr>{rows}</table>")
 
 
-def _index(rows, claims: pd.DataFrame, stems: set[str]) -> str:
+def _index(rows, claims: pd.DataFrame, stems: set[str],
+           scripts: dict[str, list[str]] | None = None) -> str:
+    """The site's front page: per notebook its question, artifacts and claims; then the
+    artifacts made by scripts (``scripts``: script path -> artifact ids), e.g. the gap
+    diagnosis's withheld-effect benchmark."""
     counts = claims["verdict"].value_counts()
     parts = ["<h1>glaudit — calibration-first reward-component auditing, reproduced</h1>",
              "<p>The executed notebooks of one profile, their artifacts, and every claim of the "
@@ -267,6 +290,13 @@ def _index(rows, claims: pd.DataFrame, stems: set[str]) -> str:
         c = claims[claims["notebook"] == stem]
         if len(c):
             parts.append(_claims_table(c))
+    if scripts:
+        parts.append("<h2>Made by scripts</h2><ul>")
+        for script, arts in sorted(scripts.items()):
+            links = ", ".join(f"<a href='artifacts/{_slug(a)}.html'>{html.escape(a)}</a>"
+                              for a in arts)
+            parts.append(f"<li>{_maker_link(script, 0)}: {links}</li>")
+        parts.append("</ul>")
     orphan = claims[~claims["notebook"].isin(stems)]
     if len(orphan):
         parts.append("<h2>Claims of notebooks not in this report</h2>" + _claims_table(orphan))
