@@ -175,10 +175,9 @@ def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *
         by_id: dict[str, list[dict]] = {}
         for e in entries:
             by_id.setdefault(e["id"], []).append(e)
+        scripts: dict[str, list[str]] = {}  # script path -> the artifacts it made
         for aid, es in sorted(by_id.items()):
             _artifact_page(site, aid, es, figures_dir, tables_dir, claims)
-        scripts: dict[str, list[str]] = {}
-        for aid, es in sorted(by_id.items()):
             if not _is_notebook(es[0]["notebook"]):
                 scripts.setdefault(es[0]["notebook"], []).append(aid)
         (site / "index.html").write_text(_index(rows, claims, {r[0] for r in rows}, scripts))
@@ -204,8 +203,8 @@ def _maker_link(maker: str, depth: int) -> str:
 def _artifact_page(site: Path, aid: str, entries: list[dict], figures_dir: Path,
                    tables_dir: Path, claims: pd.DataFrame) -> None:
     nb = entries[0]["notebook"]
-    parts = [f"<h1>{html.escape(aid)}</h1><p>made by {_maker_link(nb, 1)} (profile {html.escape(entries[0].get('profile', ''))}, commit "
-             f"<code>{html.escape(str(entries[0].get('commit', ''))[:12])}</code>)</p>"]
+    parts = [f"<h1>{html.escape(aid)}</h1><p>made by {_maker_link(nb, 1)} (profile "
+             f"{html.escape(entries[0].get('profile', ''))}, commit <code>{html.escape(str(entries[0].get('commit', ''))[:12])}</code>)</p>"]
     for e in entries:
         name = Path(e["path"]).name
         if name.endswith(".png"):
@@ -271,6 +270,11 @@ def _claims_table(c: pd.DataFrame) -> str:
             f"<th>reason</th></tr>{rows}</table>")
 
 
+def _artifact_links(ids) -> str:
+    """Comma-separated links from the index to the pages of the artifacts ``ids``."""
+    return ", ".join(f"<a href='artifacts/{_slug(a)}.html'>{html.escape(a)}</a>" for a in ids)
+
+
 def _index(rows, claims: pd.DataFrame, stems: set[str],
            scripts: dict[str, list[str]] | None = None) -> str:
     """The site's front page: per notebook its question, artifacts and claims; then the
@@ -283,8 +287,7 @@ def _index(rows, claims: pd.DataFrame, stems: set[str],
              + html.escape(", ".join(f"{n} {v}" for v, n in counts.items()))
              + f" of {len(claims)} claims.</p>"]
     for stem, title, question, arts in rows:
-        links = ", ".join(f"<a href='artifacts/{_slug(a)}.html'>{html.escape(a)}</a>"
-                          for a in arts) or "none"
+        links = _artifact_links(arts) or "none"
         parts.append(f"<h2><a href='notebooks/{stem}.html'>{html.escape(title or stem)}</a>"
                      f"</h2>{_markdown(question)}<p>artifacts: {links}</p>")
         c = claims[claims["notebook"] == stem]
@@ -293,9 +296,7 @@ def _index(rows, claims: pd.DataFrame, stems: set[str],
     if scripts:
         parts.append("<h2>Made by scripts</h2><ul>")
         for script, arts in sorted(scripts.items()):
-            links = ", ".join(f"<a href='artifacts/{_slug(a)}.html'>{html.escape(a)}</a>"
-                              for a in arts)
-            parts.append(f"<li>{_maker_link(script, 0)}: {links}</li>")
+            parts.append(f"<li>{_maker_link(script, 0)}: {_artifact_links(arts)}</li>")
         parts.append("</ul>")
     orphan = claims[~claims["notebook"].isin(stems)]
     if len(orphan):
