@@ -34,10 +34,20 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    (J_before ≤ ``none_factor`` × J_noise) the existence of a gap is itself in question, and the
    top candidate must also pass a family-wise test: its one-sided block-bootstrap lower bound
    at ``family_alpha`` / (number of candidates) (Bonferroni over the library, from
-   ``n_boot_family`` resamples) must exceed zero, so that trying every effect on pure noise
-   supports one with probability at most ``family_alpha``. (Before this test, a gap within
-   noise was never attributed; the paired held-out test sees effects whose gap is comparable
-   with the noise, which J alone cannot.) Greedy forward selection then adds effects (each new
+   ``n_boot_family`` resamples) must exceed zero. (Before this test, a gap within noise was
+   never attributed; the paired held-out test sees effects whose gap is comparable with the
+   noise, which J alone cannot.) The bound would hold the chance that trying every effect on
+   pure noise supports one to ``family_alpha`` if the bootstrap's far tail were right, but a
+   36-hour held-out half has only six 6-hour blocks, and resamples of six blocks rarely reach
+   the far tail: on one null twin of the benchmark (development_4, seed 13093) a chance offset
+   of the held-out air temperature (−0.17 °C, 1.7 standard errors of a 36-hour mean of the
+   noise the twin carries; all its hours have lamps on) gave three candidates a
+   held-out shrinkage of 5–7 % with this bound above zero (the smallest of 20 000 resampled
+   shrinkages of the top one was 0.012). The margin and the cross-fitted tie-break kept all
+   three unsupported there (``ambiguous``; cross-fitted over the whole window, the CI includes
+   zero); of the 33 null twins of the six benchmark splits run with this test, none is
+   supported. So the level is
+   nominal, the protection empirical. Greedy forward selection then adds effects (each new
    one fitted with the selected ones, then all refitted by one coordinate sweep) while the
    held-out J still falls by at least ``min_step_gain`` with a CI excluding zero.
 3. **How far.** Held-out J before and after, per channel and per cell. The verdict names the
@@ -88,7 +98,7 @@ class Settings:
     margin: float = 0.02          # over the runner-up's shrinkage
     min_step_gain: float = 0.05   # further held-out shrinkage per added effect (of J_before)
     none_factor: float = 1.3      # gap within noise: J_before <= none_factor * J_noise
-    family_alpha: float = 0.05    # within noise: family-wise one-sided level over the candidates
+    family_alpha: float = 0.05    # within noise: family-wise one-sided level (nominal; module doc)
     n_boot_family: int = 20000    # resamples of the family-wise bound (its quantile is small)
     residual_factor: float = 1.5  # explained: held-out J_after <= residual_factor * J_noise
     min_explained: float = 0.8    # ... or explained_above_noise >= min_explained

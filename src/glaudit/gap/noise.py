@@ -22,7 +22,7 @@ Per channel the noise is a stationary AR(1) series on the hourly log with coeffi
   smooth change of the withheld effect); on a real log it also counts hour-to-hour model
   error that no slow effect can explain, which is the conservative reading. (Up to 2026-12-17
   the diagnosis used the twins' formula on the log it was given; on smooth twins that runs
-  0.82–1.19× the noise they were given, depending on the window.)
+  0.70–1.26× the noise they were given, depending on the window.)
 
 The held-out J of pure noise is then about J_noise = Σ_c sd_c / scale_c (:func:`noise_j`).
 """
