@@ -122,7 +122,9 @@ def test_twin_diagnose_round_trip_names_the_withheld_effect(tmp_path, capsys):
                                                         reverse=True)
     assert {r["input"] for r in d["input_tracking"]} == {"t_pipe", "co2_dos"}
     assert (out / "gap_map.png").stat().st_size > 0 and (out / "candidates.png").is_file()
-    assert "verdict sensor_offset_t" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "verdict sensor_offset_t" in printed
+    assert "within measurement noise" not in printed  # above noise: no family-wise bound
 
 
 def test_diagnosis_is_deterministic_with_a_seed(ctx):
@@ -151,6 +153,21 @@ def test_null_twin_supports_nothing(ctx):
     assert not d["noise"]["gap_exceeds_noise"]
     assert d["noise"]["family_level"] == pytest.approx(1 - 2 * 0.05 / 4)
     assert all(np.isfinite(c["ci_low_family"]) for c in d["candidates"])
+
+
+def test_diagnose_of_a_null_twin_says_the_gap_is_within_noise(tmp_path, capsys):
+    twin_dir, out = tmp_path / "twin", tmp_path / "diag"
+    assert main(["twin", "--context", CID, "--seed", "11", "--out", str(twin_dir)]) == 0
+    assert main(["diagnose", "--data", str(twin_dir), "--effects",
+                 "sensor_offset_t,sensor_offset_rh,sensor_offset_co2,sensor_lag_co2",
+                 "--out", str(out), "--n-jobs", "2"]) == 0
+    printed = capsys.readouterr().out
+    d = json.loads((out / "diagnosis.json").read_text())
+    top = d["candidates"][0]
+    assert "verdict none" in printed and not d["noise"]["gap_exceeds_noise"]
+    assert ("clear the family-wise bound over 4 candidates (one-sided, 5% in all); the top one, "
+            f"{top['effect']}, has a bound of {top['ci_low_family']:.3f} (supported only "
+            "above 0)") in printed
 
 
 def test_within_noise_a_candidate_needs_the_family_wise_bound():
