@@ -139,23 +139,7 @@ def test_diagnosis_is_deterministic_with_a_seed(ctx):
     assert a["verdict"]["effect"] == "sensor_offset_rh"
 
 
-def test_null_twin_supports_nothing(ctx):
-    from glaudit.gap.diagnose import Settings, diagnose
-    from glaudit.gap.twin import make_twin
-
-    twin, _ = make_twin(ctx, {}, seed=11)
-    d = diagnose(twin, Settings(effects=("sensor_offset_t", "sensor_offset_rh",
-                                         "sensor_offset_co2", "sensor_lag_co2"), n_jobs=1),
-                 progress=False)
-    assert d["verdict"]["effect"] == "none"
-    assert not any(c["supported"] for c in d["candidates"])
-    # a null twin's gap is within noise, so the family-wise bound was computed and applied
-    assert not d["noise"]["gap_exceeds_noise"]
-    assert d["noise"]["family_level"] == pytest.approx(1 - 2 * 0.05 / 4)
-    assert all(np.isfinite(c["ci_low_family"]) for c in d["candidates"])
-
-
-def test_diagnose_of_a_null_twin_says_the_gap_is_within_noise(tmp_path, capsys):
+def test_null_twin_supports_nothing_and_says_the_gap_is_within_noise(tmp_path, capsys):
     twin_dir, out = tmp_path / "twin", tmp_path / "diag"
     assert main(["twin", "--context", CID, "--seed", "11", "--out", str(twin_dir)]) == 0
     assert main(["diagnose", "--data", str(twin_dir), "--effects",
@@ -164,7 +148,12 @@ def test_diagnose_of_a_null_twin_says_the_gap_is_within_noise(tmp_path, capsys):
     printed = capsys.readouterr().out
     d = json.loads((out / "diagnosis.json").read_text())
     top = d["candidates"][0]
-    assert "verdict none" in printed and not d["noise"]["gap_exceeds_noise"]
+    assert d["verdict"]["effect"] == "none" and "verdict none" in printed
+    assert not any(c["supported"] for c in d["candidates"])
+    # a null twin's gap is within noise, so the family-wise bound was computed and applied
+    assert not d["noise"]["gap_exceeds_noise"]
+    assert d["noise"]["family_level"] == pytest.approx(1 - 2 * 0.05 / 4)
+    assert all(np.isfinite(c["ci_low_family"]) for c in d["candidates"])
     assert ("clear the family-wise bound over 4 candidates (one-sided, 5% in all); the top one, "
             f"{top['effect']}, has a bound of {top['ci_low_family']:.3f} (supported only "
             "above 0)") in printed
