@@ -53,16 +53,31 @@ Splits (each fixed before it was run; :data:`SPLITS` holds them):
   twins of each of the nine windows of these splits). Having been seen, it is development
   data; its committed outputs are those of 03916dc, when it was the reported split (their
   ``split`` column says ``reported``).
-* **reported**: editions 1 and 3 on windows used by no other split, the middle windows of
+* **development_5**: editions 1 and 3 on windows used by no other split, the middle windows of
   teams used by no other split whose heating and CO2 dosing are logged throughout
   (``agc1/iGrow/d058/impute``, ``agc3-exp1/MondayLettuce/d022/impute``), the development design
   with noise seeds from 17001; declared in the commit that adopted the residual noise
   estimate, after that estimate had been checked on the null and out-of-library twins of the
-  four development splits and before any case of this split ran. Every threshold of
-  ``Settings`` is as it was for development_4. Reported at 194601f: top-1 0.88 on its 77
-  observable twins (strict 0.87; 0.92 on the evident ones, 0.97 where the gap exceeds
-  ``none_factor`` × the noise J), no misattribution; seven of its nine misses are ``none`` on
-  twins whose whole gap is 0.82–1.17× the noise J.
+  four development splits and before any case of it ran. Every threshold of ``Settings`` was
+  as for development_4. Reported at 194601f: top-1 0.88 on its 77 observable twins (strict
+  0.87; 0.92 on the evident ones, 0.97 where the gap exceeds ``none_factor`` × the noise J),
+  no misattribution; seven of its nine misses were ``none`` on twins whose whole gap is
+  0.82–1.17× the noise J, with the withheld effect ranked first and the family-wise
+  Bonferroni-bootstrap bound below zero. That led to the max-T test under the noise model
+  (:mod:`glaudit.gap.nulltest`), checked before adoption, with a prototype of the same
+  computation, on the 19 twins of development_3, development_4 and this split whose gap is
+  within noise and whose top candidate passes the held-out CI and ``min_shrinkage`` (the
+  only twins where the family-wise test can decide):
+  the withheld effect ranked first with p ≤ 0.05 on 6 that the bound had missed, one hit was
+  lost (p 0.054), and the null twin and the wrong top candidate that the bound had passed got
+  p 0.07. Having been seen, it is development data; its committed outputs are those of
+  194601f (their ``split`` column says ``reported``).
+* **reported**: editions 1 and 3 on windows used by no other split, of teams used by no other
+  split whose heating and CO2 dosing are logged throughout (``agc1/deep_greens/d058/impute``,
+  the middle window of AGC1; ``agc3-exp1/DigitalCucumbers/d018/impute``, a window of AGC3-exp1
+  whose weather no other split uses), the development design with noise seeds from 21001;
+  declared in the commit that adopted the max-T test, before any case of it ran. Every
+  threshold of ``Settings`` is as for development_5.
 
 Top-1 counts a hit when the verdict names the withheld effect, or names an alias group
 (``verdict.aliases``: candidates the window cannot tell from the named one, decided by the
@@ -135,8 +150,11 @@ SPLITS = {
                            (0.4, 0.8), REPORTED_PAIRS, 9001, "reported"),
     "development_4": Split(("agc1/Croperators/d058/impute", "agc3-exp1/CVA/d023/impute"),
                            (0.4, 0.8), REPORTED_PAIRS, 13001, "reported"),
-    "reported": Split(("agc1/iGrow/d058/impute", "agc3-exp1/MondayLettuce/d022/impute"),
-                      (0.4, 0.8), REPORTED_PAIRS, 17001, "reported"),
+    "development_5": Split(("agc1/iGrow/d058/impute", "agc3-exp1/MondayLettuce/d022/impute"),
+                           (0.4, 0.8), REPORTED_PAIRS, 17001, "reported"),
+    "reported": Split(("agc1/deep_greens/d058/impute",
+                       "agc3-exp1/DigitalCucumbers/d018/impute"),
+                      (0.4, 0.8), REPORTED_PAIRS, 21001, "reported"),
 }
 #: The artifact id and file stem of each split's tables and figure.
 ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
@@ -144,7 +162,8 @@ ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
              "development": ("gap:benchmark_development", "gap_benchmark_development"),
              "development_2": ("gap:benchmark_development_2", "gap_benchmark_development_2"),
              "development_3": ("gap:benchmark_development_3", "gap_benchmark_development_3"),
-             "development_4": ("gap:benchmark_development_4", "gap_benchmark_development_4")}
+             "development_4": ("gap:benchmark_development_4", "gap_benchmark_development_4"),
+             "development_5": ("gap:benchmark_development_5", "gap_benchmark_development_5")}
 OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
     "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
                 1.5, 2.0),
@@ -339,7 +358,7 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
            "heldout_J_before": j_before, "J_noise": diag["noise"]["J_noise"],
            "any_supported": any(c["supported"] for c in diag["candidates"]),
            "top_candidate": top["effect"], "top_shrinkage": top["heldout_shrinkage"],
-           "top_ci_low": top["ci_low"], "top_ci_low_family": top.get("ci_low_family"),
+           "top_ci_low": top["ci_low"], "top_p_family": top.get("family_p"),
            "seconds": seconds}
     atomic_write_text(target, json.dumps(row, indent=1, default=float) + "\n")
     return row

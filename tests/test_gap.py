@@ -150,34 +150,35 @@ def test_null_twin_supports_nothing_and_says_the_gap_is_within_noise(tmp_path, c
     top = d["candidates"][0]
     assert d["verdict"]["effect"] == "none" and "verdict none" in printed
     assert not any(c["supported"] for c in d["candidates"])
-    # a null twin's gap is within noise, so the family-wise bound was computed and applied
+    # a null twin's gap is within noise, so the family-wise max-T test was run and applied
     assert not d["noise"]["gap_exceeds_noise"]
-    assert d["noise"]["family_level"] == pytest.approx(1 - 2 * 0.05 / 4)
-    assert all(np.isfinite(c["ci_low_family"]) for c in d["candidates"])
-    assert ("clear the family-wise bound over 4 candidates (one-sided, 5% in all); the top one, "
-            f"{top['effect']}, has a bound of {top['ci_low_family']:.3f} (supported only "
-            "above 0)") in printed
+    ft = d["noise"]["family_test"]
+    assert ft["alpha"] == 0.05 and ft["draws"] == 4000 and ft["critical_shrinkage"] > 0
+    assert all(0 < c["family_p"] <= 1 for c in d["candidates"])
+    assert top["family_p"] > 0.05 or not top["ci_low"] > 0
+    assert ("pass the family-wise max-T test over 4 candidates under the noise model (5% in "
+            f"all); the top one, {top['effect']}, has p = {top['family_p']:.4f} (supported only "
+            "at or below 0.05)") in printed
 
 
-def test_within_noise_a_candidate_needs_the_family_wise_bound():
-    """Above noise the held-out CI decides; within noise the Bonferroni bound must clear zero
-    too, and it is computed at family_alpha / n_candidates one-sided."""
-    from glaudit.gap.diagnose import Settings, _Judged, _passes, family_level
+def test_within_noise_a_candidate_needs_the_family_wise_p():
+    """Above noise the held-out CI decides; within noise the max-T p must be at most
+    family_alpha too."""
+    from glaudit.gap.diagnose import Settings, _Judged, _passes
 
     s = Settings()
-    assert family_level(s, 20) == pytest.approx(1 - 2 * 0.05 / 20)
 
-    def cand(lo, family_low=None, shrink=0.2):
+    def cand(lo, family_p=None, shrink=0.2):
         return _Judged("leakage", {"leakage": 1e-4}, None, 0.1, shrink, lo, 0.3, 0.5, 10, 0,
-                       family_low=family_low)
+                       family_p=family_p)
 
     assert _passes(cand(0.05), True, s)
     assert not _passes(cand(-0.01), True, s)
-    assert not _passes(cand(0.05, shrink=0.04), True, s)        # below min_shrinkage
-    assert not _passes(cand(0.05), False, s)                    # within noise, bound missing
-    assert not _passes(cand(0.05, family_low=-0.02), False, s)
-    assert _passes(cand(0.05, family_low=0.01), False, s)
-    assert not _passes(cand(-0.01, family_low=0.01), False, s)  # both bounds are needed
+    assert not _passes(cand(0.05, shrink=0.04), True, s)      # below min_shrinkage
+    assert not _passes(cand(0.05), False, s)                  # within noise, test missing
+    assert not _passes(cand(0.05, family_p=0.06), False, s)
+    assert _passes(cand(0.05, family_p=0.05), False, s)
+    assert not _passes(cand(-0.01, family_p=0.001), False, s)  # both tests are needed
 
 
 def test_two_candidates_within_the_margin_are_complementary_only_if_the_pair_beats_the_top(

@@ -231,13 +231,11 @@ def cmd_diagnose(a) -> int:
     noise, st = diag["noise"], diag["settings"]
     if not noise["gap_exceeds_noise"]:
         top = diag["candidates"][0]
-        bound = top["ci_low_family"]
         print(f"  the held-out gap is within measurement noise (J {diag['heldout_J']['before']:.3f}"
               f" <= {st['none_factor']} x noise J {noise['J_noise']:.3f}): a candidate must also "
-              f"clear the family-wise bound over {len(st['effects'])} candidates (one-sided, "
-              f"{st['family_alpha']:.0%} in all); the top one, {top['effect']}, has a bound of "
-              + (f"{bound:.3f}" if bound is not None else "n/a (its fit failed)")
-              + " (supported only above 0)")
+              f"pass the family-wise max-T test over {len(st['effects'])} candidates under the "
+              f"noise model ({st['family_alpha']:.0%} in all); the top one, {top['effect']}, has "
+              f"p = {top['family_p']:.4f} (supported only at or below {st['family_alpha']})")
     if v.get("aliases"):
         first = diag["selected"][0]["effect"]
         print(f"  aliases of {first}: {', '.join(v['aliases'])} (fitted, each reproduces all "

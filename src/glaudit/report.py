@@ -203,8 +203,10 @@ def _maker_link(maker: str, depth: int) -> str:
 def _artifact_page(site: Path, aid: str, entries: list[dict], figures_dir: Path,
                    tables_dir: Path, claims: pd.DataFrame) -> None:
     nb = entries[0]["notebook"]
+    profile = html.escape(entries[0].get("profile", ""))
+    commit = html.escape(str(entries[0].get("commit", ""))[:12])
     parts = [f"<h1>{html.escape(aid)}</h1><p>made by {_maker_link(nb, 1)} (profile "
-             f"{html.escape(entries[0].get('profile', ''))}, commit <code>{html.escape(str(entries[0].get('commit', ''))[:12])}</code>)</p>"]
+             f"{profile}, commit <code>{commit}</code>)</p>"]
     for e in entries:
         name = Path(e["path"]).name
         if name.endswith(".png"):

@@ -8,11 +8,11 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    (simulated − logged) are split into channel × regime cells (:mod:`glaudit.gap.cells`) with
    block-bootstrap CIs; per channel the MSE is split into bias, amplitude and phase. The
    replay's own input tracking (pipe temperature, CO2 dosing) is reported apart.
-2. **Which.** Every candidate effect's magnitude is fitted on the *scoring* half (bounded scalar
-   optimisation, ``scipy.optimize.minimize_scalar``, in the effect's fitting coordinate) and
-   judged on the *held-out* half: shrinkage = 1 − J_after / J_before with a block-bootstrap CI,
-   per cell too, and the cosine similarity of its sensitivity pattern over the cells with the
-   observed gap. The top candidate is *supported* when its shrinkage CI excludes zero, its
+2. **Which.** Every candidate effect's magnitude is fitted on the *scoring* half (bounded
+   scalar optimisation, ``scipy.optimize.minimize_scalar``, in the effect's fitting coordinate)
+   and judged on the *held-out* half: shrinkage = 1 − J_after / J_before with a block-bootstrap
+   CI, per cell too, and the cosine similarity of its sensitivity pattern over the cells with
+   the observed gap. The top candidate is *supported* when its shrinkage CI excludes zero, its
    shrinkage is at least ``min_shrinkage`` and it beats the runner-up by ``margin`` — or, when
    it does not, the runner-up, fitted on top of it, shrinks the held-out gap further than the
    top candidate alone (by ``min_step_gain`` of J_before, CI excluding zero: the two are
@@ -21,35 +21,29 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    candidate's change to the simulation over the whole window (:func:`alias_measures`, in the
    units of J): the window moves the simulation so nearly alike under either (wind-driven
    ventilation and discharge coefficient when wind dominates the stack effect, say) that its
-   log cannot tell them apart; the top one is selected and the verdict names the group. Otherwise they are alternatives that one
-   half cannot tell apart: both are refitted on the held-out half and judged on the scoring
-   half, and the one whose shrinkage over the whole window, each half predicted by the
-   magnitude fitted on the other (:func:`cross_fitted`), is ahead by the margin, with its own
-   CI and the paired difference's CI excluding zero, is supported (``tie_break`` records
-   both); otherwise the two are *ambiguous* (``verdict.ambiguous`` names them) and neither is
-   supported. Whichever way the first effect is chosen, every other candidate that passes the
-   support test is compared with it (``identifiability``), and those within ``alias_ratio``
-   are its aliases (``verdict.aliases``): the verdict names a group, not one effect, when the
-   data cannot. When the held-out gap does not exceed measurement noise
-   (J_before ≤ ``none_factor`` × J_noise) the existence of a gap is itself in question, and the
-   top candidate must also pass a family-wise test: its one-sided block-bootstrap lower bound
-   at ``family_alpha`` / (number of candidates) (Bonferroni over the library, from
-   ``n_boot_family`` resamples) must exceed zero. (Before this test, a gap within noise was
-   never attributed; the paired held-out test sees effects whose gap is comparable with the
-   noise, which J alone cannot.) The bound would hold the chance that trying every effect on
-   pure noise supports one to ``family_alpha`` if the bootstrap's far tail were right, but a
-   36-hour held-out half has only six 6-hour blocks, and resamples of six blocks rarely reach
-   the far tail: on one null twin of the benchmark (development_4, seed 13093) a chance offset
-   of the held-out air temperature (−0.17 °C, 1.7 standard errors of a 36-hour mean of the
-   noise the twin carries; all its hours have lamps on) gave three candidates a
-   held-out shrinkage of 5–7 % with this bound above zero (the smallest of 20 000 resampled
-   shrinkages of the top one was 0.012). The margin and the cross-fitted tie-break kept all
-   three unsupported there (``ambiguous``; cross-fitted over the whole window, the CI includes
-   zero); of the 33 null twins of the six benchmark splits run with this test, none is
-   supported. So the level is
-   nominal, the protection empirical. Greedy forward selection then adds effects (each new
-   one fitted with the selected ones, then all refitted by one coordinate sweep) while the
-   held-out J still falls by at least ``min_step_gain`` with a CI excluding zero.
+   log cannot tell them apart; the top one is selected and the verdict names the group.
+   Otherwise they are alternatives that one half cannot tell apart: both are refitted on the
+   held-out half and judged on the scoring half, and the one whose shrinkage over the whole
+   window, each half predicted by the magnitude fitted on the other (:func:`cross_fitted`), is
+   ahead by the margin, with its own CI and the paired difference's CI excluding zero, is
+   supported (``tie_break`` records both); otherwise the two are *ambiguous*
+   (``verdict.ambiguous`` names them) and neither is supported. Whichever way the first effect
+   is chosen, every other candidate that passes the support test is compared with it
+   (``identifiability``), and those within ``alias_ratio`` are its aliases
+   (``verdict.aliases``): the verdict names a group, not one effect, when the data cannot. When
+   the held-out gap does not exceed measurement noise (J_before ≤ ``none_factor`` × J_noise)
+   the existence of a gap is itself in question, and the top candidate must also pass a
+   family-wise test over the library (:mod:`glaudit.gap.nulltest`): its max-T p under the
+   diagnosis's noise model, the share of ``n_null_draws`` noise series in which some candidate,
+   fitted on the scoring half, shrinks the held-out gap as much, must be at most
+   ``family_alpha``. Under that noise model the chance that trying every effect on pure noise
+   passes one is ``family_alpha``, however few held-out blocks there are. (Before this test a
+   gap within noise was never attributed; then, up to 2026-12-18, a Bonferroni bound from a
+   block bootstrap of the held-out half was used, whose six 6-hour blocks rarely reach the far
+   tail: on a null twin, development_4 seed 13093, it cleared zero for three candidates, where
+   this test gives p = 0.07.) Greedy forward selection then adds effects (each new one fitted
+   with the selected ones, then all refitted by one coordinate sweep) while the held-out J
+   still falls by at least ``min_step_gain`` with a CI excluding zero.
 3. **How far.** Held-out J before and after, per channel and per cell. The verdict names the
    first selected effect when what is left of the held-out gap is within measurement noise,
    J_after ≤ ``residual_factor`` × J_noise (J_noise from :mod:`glaudit.gap.noise`), or when
@@ -75,6 +69,7 @@ from glaudit.data.contract import Context
 from glaudit.errors import DataError, GlauditError
 from glaudit.gap import cells as C
 from glaudit.gap import effects as E
+from glaudit.gap import nulltest
 from glaudit.gap.noise import estimate_noise_sd, noise_j
 
 PENALTY = 1e3  # objective of a candidate whose replay failed (counted, never fatal)
@@ -98,8 +93,8 @@ class Settings:
     margin: float = 0.02          # over the runner-up's shrinkage
     min_step_gain: float = 0.05   # further held-out shrinkage per added effect (of J_before)
     none_factor: float = 1.3      # gap within noise: J_before <= none_factor * J_noise
-    family_alpha: float = 0.05    # within noise: family-wise one-sided level (nominal; module doc)
-    n_boot_family: int = 20000    # resamples of the family-wise bound (its quantile is small)
+    family_alpha: float = 0.05    # within noise: family-wise level of the max-T test
+    n_null_draws: int = 4000      # noise series of the max-T test (glaudit.gap.nulltest)
     residual_factor: float = 1.5  # explained: held-out J_after <= residual_factor * J_noise
     min_explained: float = 0.8    # ... or explained_above_noise >= min_explained
     alias_ratio: float = 0.3      # aliases: reproduces all but this share of the lead's change
@@ -194,6 +189,16 @@ def fit_task(ctx: Context, fp: str, new: str, selected: dict, settings: Settings
             "sim": C.simulated(res.hourly) if res.ok else None}
 
 
+def grid_task(ctx: Context, fp: str, name: str) -> list:
+    """The simulation at each magnitude of :func:`glaudit.gap.nulltest.magnitude_grid` (None
+    where the replay failed): what the within-noise family-wise test fits from."""
+    out = []
+    for value in nulltest.magnitude_grid(E.get(name)):
+        res = evaluate(ctx, fp, {name: value})
+        out.append(C.simulated(res.hourly) if res.ok else None)
+    return out
+
+
 # ----------------------------------------------------------------- judging (main process)
 def check_splittable(ctx: Context, fr: C.Frame, settings: Settings, source=None) -> None:
     """A window too short to split into scoring and held-out halves is refused."""
@@ -273,39 +278,32 @@ class _Judged:
     evaluations: int
     failures: int
     supported: bool = False
-    family_low: float | None = None  # family-wise lower bound (only when the gap is in noise)
+    family_p: float | None = None  # family-wise max-T p (only when the gap is within noise)
 
 
-def family_level(settings: Settings, n_candidates: int) -> float:
-    """Two-sided level whose lower quantile is the one-sided family-wise bound: a lower bound
-    at ``family_alpha`` / ``n_candidates``."""
-    return 1.0 - 2.0 * settings.family_alpha / max(n_candidates, 1)
-
-
-def _judge(fr, fit, base_sse, sim_base, weights, hob, settings, family=None) -> _Judged:
-    """``family``: (bootstrap weights, level) of the family-wise bound, or None when the gap
-    exceeds noise (the bound is then not part of the test and not computed)."""
+def _judge(fr, fit, base_sse, sim_base, weights, hob, settings,
+           family: nulltest.MaxT | None = None) -> _Judged:
+    """``family``: the within-noise max-T test, or None when the gap exceeds noise (the test
+    is then not part of the support test and not run)."""
+    family_p = None if family is None else family.p[fit["effect"]]
     if not fit["ok"]:
         return _Judged(fit["effect"], fit["values"], None, np.nan, np.nan, np.nan, np.nan, 0.0,
-                       fit["evaluations"], fit["failures"] + 1)
+                       fit["evaluations"], fit["failures"] + 1, family_p=family_p)
     sim = fit["sim"]
     after = C.block_sse(fr, sim, fr.heldout)
     point, lo, hi = C.shrinkage_ci(base_sse, after, weights, hob, settings.level)
-    family_low = None
-    if family is not None:
-        family_low = C.shrinkage_ci(base_sse, after, family[0], hob, family[1])[1]
     return _Judged(fit["effect"], fit["values"], sim, C.objective(fr, sim, "heldout")["J"],
                    point, lo, hi, similarity(fr, sim, sim_base), fit["evaluations"],
-                   fit["failures"], family_low=family_low)
+                   fit["failures"], family_p=family_p)
 
 
 def _passes(c: _Judged, gap_ok: bool, settings: Settings) -> bool:
     """The support test of one candidate (see the module doc): a held-out shrinkage CI above
-    zero and at least ``min_shrinkage``; within noise also the family-wise bound above zero."""
+    zero and at least ``min_shrinkage``; within noise also a family-wise max-T p of at most
+    ``family_alpha``."""
     if not (np.isfinite(c.ci_low) and c.ci_low > 0 and c.shrinkage >= settings.min_shrinkage):
         return False
-    return bool(gap_ok or (c.family_low is not None and np.isfinite(c.family_low)
-                           and c.family_low > 0))
+    return bool(gap_ok or (c.family_p is not None and c.family_p <= settings.family_alpha))
 
 
 def _heldout_j(sse: tuple) -> float:
@@ -527,8 +525,11 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                         n_jobs=settings.n_jobs, desc="candidate effects", progress=progress)
     family = None
     if not gap_ok:
-        family = (C.bootstrap_weights(len(hob), settings.n_boot_family, settings.seed + 2),
-                  family_level(settings, len(chosen)))
+        grids = parallel_map(grid_task, [(ctx, fp, n) for n in chosen], n_jobs=settings.n_jobs,
+                             desc="family-wise test", progress=progress)
+        family = nulltest.max_t(fr, sim0, dict(zip(chosen, grids)), noise,
+                                draws=settings.n_null_draws, seed=settings.seed + 2,
+                                alpha=settings.family_alpha)
     judged = [_judge(fr, f, base_sse, sim0, weights, hob, settings, family) for f in fits]
     judged.sort(key=lambda c: (-c.shrinkage if np.isfinite(c.shrinkage) else np.inf, c.effect))
 
@@ -538,7 +539,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     known = {}  # effect -> its alias measures against the top candidate, once computed
     lead = None  # the candidate whose fit the first selected effect is
     support_note = ("no candidate passes (CI includes zero or shrinkage small; within noise, "
-                    "the family-wise bound includes zero)")
+                    "the family-wise max-T p exceeds family_alpha)")
     current_sim, current_sse = sim0, base_sse
     top = judged[0]
     runner = judged[1] if len(judged) > 1 else None
@@ -549,7 +550,8 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
             support_note = "beats the runner-up by the margin"
             if not gap_ok:
                 support_note += (" (the gap is within measurement noise by J; the family-wise "
-                                 f"bound over {len(chosen)} candidates is above zero)")
+                                 f"max-T p over {len(chosen)} candidates is at most "
+                                 f"{settings.family_alpha})")
         else:
             step = _complementary(ctx, fp, fr, top, runner, weights, hob, settings, progress,
                                   j_before)
@@ -640,7 +642,9 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                            "heldout_J": c.heldout_J, "heldout_shrinkage": c.shrinkage,
                            "ci_low": c.ci_low, "ci_high": c.ci_high,
                            "signature_similarity": c.similarity, "supported": c.supported,
-                           "ci_low_family": c.family_low,
+                           "family_p": c.family_p,
+                           "family_shrinkage": (None if family is None
+                                                else family.shrinkage[c.effect]),
                            "evaluations": c.evaluations, "solver_failures": c.failures,
                            "best_cells": top_cells})
     return {
@@ -652,7 +656,11 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         "input_tracking": input_tracking(ctx, base),
         "noise": {"sd": noise, "J_noise": j_noise,
                   "gap_exceeds_noise": bool(gap_ok),
-                  "family_level": None if gap_ok else family_level(settings, len(chosen))},
+                  "family_test": None if family is None else {
+                      "method": "max-T over the candidates under the AR(1) noise model "
+                                "(glaudit.gap.nulltest)",
+                      "alpha": settings.family_alpha, "draws": family.draws, "phi": family.phi,
+                      "critical_shrinkage": family.critical}},
         "candidates": candidates,
         "selected": [{"effect": k, "magnitude": v, "units": E.get(k).units}
                      for k, v in selected.items()],
@@ -663,7 +671,8 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                     "aliases": aliases},
         "identifiability": ident,
         "heldout_J": {"before": j_before, "after": j_after},
-        "shrinkage": {"channels": [{"channel": c, "rmse_before": ch_before[f"rmse_{c.split('_')[0]}"],
+        "shrinkage": {"channels": [{"channel": c,
+                                    "rmse_before": ch_before[f"rmse_{c.split('_')[0]}"],
                                     "rmse_after": ch_after[f"rmse_{c.split('_')[0]}"]}
                                    for c in C.J_CHANNELS],
                       "cells": cell_rows.to_dict("records")},

@@ -32,7 +32,7 @@ from glaudit.gap.diagnose import PENALTY, Settings, diagnose, evaluate, fingerpr
 
 #: What a diagnosis depends on besides its window's data and settings.
 CODE = ("replay.py", "integrate.py", "physics.py", "greenlight.py", "gap/cells.py",
-        "gap/diagnose.py", "gap/effects.py", "gap/noise.py")
+        "gap/diagnose.py", "gap/effects.py", "gap/noise.py", "gap/nulltest.py")
 
 
 @dataclass(frozen=True)

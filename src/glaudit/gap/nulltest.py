@@ -1,0 +1,145 @@
+"""Family-wise test of a gap within measurement noise: max-T over the candidate effects under
+the diagnosis's own noise model (a parametric Monte Carlo test).
+
+When the held-out gap of a window is no larger than measurement noise, the question is
+whether *any* candidate shrinks it by more than trying every effect on pure noise would. The
+null hypothesis is that the log is the default simulation plus the noise of
+:mod:`glaudit.gap.noise` (a stationary AR(1) series per channel, coefficient ``PHI`` per hour,
+standard deviations estimated from the log by :func:`~glaudit.gap.noise.estimate_noise_sd`).
+
+Each candidate is replayed once at a fixed grid of magnitudes (:func:`magnitude_grid`: the
+default and geometric steps away from it in the fitting coordinate). For the log and for each
+of ``draws`` noise series drawn under the null, every candidate is fitted on the scoring half
+by picking the grid magnitude of least scoring J, and its held-out shrinkage
+1 − J_after / J_before is computed; T = the largest shrinkage over the candidates. A
+candidate's family-wise p is the share of draws whose T reaches the log's shrinkage for that
+candidate (single-step max-T, with the +1 of a Monte Carlo p). Under the null this holds the
+chance that any candidate gets p ≤ α to α, up to Monte Carlo error, with any number of
+held-out blocks: the draws carry the noise's autocorrelation, which a bootstrap of six 6-hour
+blocks cannot (the Bonferroni-bootstrap bound this replaced gave a null twin, development_4
+seed 13093, a bound above zero for three candidates; this test gives it p = 0.07).
+
+For an effect linear in its magnitude and J a sum of squares the null distribution of the
+shrinkage does not depend on the noise's size, only on its shape, so an error in the estimated
+standard deviations moves the test little; its coefficient ``PHI`` is an assumption (a log
+whose noise is more persistent than that makes the test liberal), stated in ``diagnosis.json``.
+The grid fit is coarser than the diagnosis's continuous fit; it is used for the log as for
+the draws, so that the two are compared like with like.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from glaudit.gap import cells as C
+from glaudit.gap.effects import Effect
+from glaudit.gap.noise import PHI
+
+#: Steps away from the default in the fitting coordinate (0..1 over the prior range).
+STEPS = 0.005 * 2.0 ** np.arange(8)
+
+
+def magnitude_grid(effect: Effect) -> list[float]:
+    """The magnitudes (effect units) at which a candidate is replayed for the test: the
+    default ± :data:`STEPS` in the fitting coordinate, inside the prior range, the default
+    itself left out (it changes nothing)."""
+    z0 = effect.to_unit(effect.default)
+    zs = sorted({round(float(z), 9) for z in np.r_[z0 + STEPS, z0 - STEPS] if 0.0 <= z <= 1.0})
+    out = []
+    for z in zs:
+        v = float(np.clip(effect.from_unit(z), effect.low, effect.high))
+        if v != effect.default:
+            out.append(v)
+    return out
+
+
+def ar1_paths(draws: int, n: int, sd: float, rng: np.random.Generator,
+              phi: float = PHI) -> np.ndarray:
+    """(draws, n) stationary AR(1) series of marginal standard deviation ``sd``."""
+    x = np.empty((draws, n))
+    if n == 0:
+        return x
+    x[:, 0] = rng.normal(0.0, sd, draws)
+    shocks = rng.normal(0.0, sd * np.sqrt(1.0 - phi ** 2), (draws, n))
+    for k in range(1, n):
+        x[:, k] = phi * x[:, k - 1] + shocks[:, k]
+    return x
+
+
+@dataclass
+class MaxT:
+    """The test's result: per candidate the grid-fitted held-out shrinkage of the log and its
+    family-wise p; ``critical`` is the (1 − alpha) quantile of the largest null shrinkage."""
+
+    shrinkage: dict
+    p: dict
+    critical: float
+    draws: int
+    phi: float
+
+
+def _j(parts: list) -> np.ndarray:
+    """J from per-channel (sse, count); a channel with no valid hour counts 0."""
+    total = 0.0
+    for c, (sse, n) in zip(C.J_CHANNELS, parts):
+        if n > 0:
+            total = total + np.sqrt(np.maximum(sse, 0.0) / n) / C.SCALES[c]
+    return total
+
+
+def max_t(fr: C.Frame, sim0: dict, grids: dict, sd: dict, *, draws: int, seed: int,
+          alpha: float, phi: float = PHI) -> MaxT:
+    """Run the test. ``grids``: effect -> list of simulations (:func:`C.simulated` dicts, None
+    where the replay failed) at :func:`magnitude_grid`; ``sd``: noise standard deviation per J
+    channel (channel units)."""
+    rng = np.random.default_rng(seed)
+    names = list(grids)
+    # one row per (candidate, magnitude): its default first (no change), then its grid
+    rows = [r for k, name in enumerate(names)
+            for r in [(k, True, None), *((k, False, s) for s in grids[name])]]
+    owner = np.array([k for k, _, _ in rows])
+    n = len(fr.time)
+    null = {"scoring": [], "heldout": []}   # per half and channel: (sse, count) of each row
+    log = {"scoring": [], "heldout": []}
+    null0, log0 = [], []                     # held out, before any effect
+    for c in C.J_CHANNELS:
+        base = fr.valid[c] & np.isfinite(sim0[c])
+        delta = np.zeros((len(rows), n))
+        bad = np.zeros(len(rows), bool)
+        for i, (_, is_default, s) in enumerate(rows):
+            if is_default:
+                continue
+            if s is None or not np.isfinite(s[c][base]).all():  # the replay failed
+                bad[i] = True
+                continue
+            delta[i] = np.where(base, s[c] - sim0[c], 0.0)
+        noise = ar1_paths(draws, n, sd[c], rng, phi)
+        resid = np.where(base, fr.obs[c] - sim0[c], 0.0)
+        for half, in_half in (("scoring", fr.scoring), ("heldout", fr.heldout)):
+            m = base & in_half
+            cnt = int(m.sum())
+            e, d, r = noise * m, delta * m, resid * m
+            ee, dd, rr = (e ** 2).sum(1), (d ** 2).sum(1), float((r ** 2).sum())
+            sse = ee[:, None] - 2.0 * (e @ d.T) + dd[None, :]   # (draws, rows)
+            sse_log = rr - 2.0 * (d @ r) + dd                    # (rows,)
+            sse[:, bad], sse_log[bad] = np.inf, np.inf
+            null[half].append((sse, cnt))
+            log[half].append((sse_log, cnt))
+            if half == "heldout":
+                null0.append((ee, cnt))
+                log0.append((rr, cnt))
+    js, jh, jh0 = _j(null["scoring"]), _j(null["heldout"]), _j(null0)
+    js_log, jh_log, jh0_log = _j(log["scoring"]), _j(log["heldout"]), _j(log0)
+    s_null = np.empty((draws, len(names)))
+    s_log = np.empty(len(names))
+    for k in range(len(names)):
+        idx = np.flatnonzero(owner == k)
+        pick = idx[np.argmin(js[:, idx], axis=1)]
+        s_null[:, k] = 1.0 - jh[np.arange(draws), pick] / jh0
+        s_log[k] = 1.0 - jh_log[idx[np.argmin(js_log[idx])]] / jh0_log
+    top = s_null.max(axis=1)
+    p = {name: float((1 + np.count_nonzero(top >= s_log[k])) / (draws + 1))
+         for k, name in enumerate(names)}
+    return MaxT(shrinkage={name: float(s_log[k]) for k, name in enumerate(names)}, p=p,
+                critical=float(np.quantile(top, 1.0 - alpha)), draws=draws, phi=phi)
