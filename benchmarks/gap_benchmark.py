@@ -72,12 +72,31 @@ Splits (each fixed before it was run; :data:`SPLITS` holds them):
   lost (p 0.054), and the null twin and the wrong top candidate that the bound had passed got
   p 0.07. Having been seen, it is development data; its committed outputs are those of
   194601f (their ``split`` column says ``reported``).
+* **development_6**: editions 1 and 3 on windows used by no other split, of teams used by no
+  other split whose heating and CO2 dosing are logged throughout
+  (``agc1/deep_greens/d058/impute``, the middle window of AGC1;
+  ``agc3-exp1/DigitalCucumbers/d018/impute``, a window of AGC3-exp1 whose weather no other split
+  uses), the development design with noise seeds from 21001; declared in the commit that
+  adopted the max-T test (e6cc082), before any case of it ran, with ``family_alpha`` 0.05.
+  Reported at 5d82ecc: top-1 0.96 on its 79 observable twins (strict 0.91), where 1.00,
+  shrinkage within 10 pp 0.93, out-of-library 0/6, but **one null twin supported** (seed
+  21046, lamp air heat: held-out shrinkage 8 %, CI lower end 0.003, max-T p 0.013). With a
+  test that holds its level, a split of six null twins sees one below 0.05 with chance
+  1 − 0.95⁶ = 26 % (before the held-out CI and the margin, which stopped 3 such of the 33
+  development nulls), and the target is none on any null twin; ``family_alpha`` is now 0.01
+  (1 − 0.99⁶ = 6 %). On the development twins run so far, with the prototype's p values, 0.01
+  keeps 5 of the 6 gains over the Bonferroni bound (17009, p 0.024, is lost) and loses 13076
+  (p 0.046) besides 9077; on this split it would lose one hit (21076, p 0.024) and the false
+  support; no null twin of any split has p ≤ 0.01 with its held-out CI above zero. Having been
+  seen, it is development data; its committed outputs are those of 5d82ecc (their ``split``
+  column says ``reported``).
 * **reported**: editions 1 and 3 on windows used by no other split, of teams used by no other
-  split whose heating and CO2 dosing are logged throughout (``agc1/deep_greens/d058/impute``,
-  the middle window of AGC1; ``agc3-exp1/DigitalCucumbers/d018/impute``, a window of AGC3-exp1
-  whose weather no other split uses), the development design with noise seeds from 21001;
-  declared in the commit that adopted the max-T test, before any case of it ran. Every
-  threshold of ``Settings`` is as for development_5.
+  split whose heating and CO2 dosing are logged throughout
+  (``agc1/Reference(Growers)/d058/impute``, the middle window of AGC1;
+  ``agc3-exp1/VeggieMight/d026/impute``, a window of AGC3-exp1 whose weather no other split
+  uses), the development design with noise seeds from 25001; declared in the commit that set
+  ``family_alpha`` to 0.01, before any case of it ran. Every other threshold of ``Settings``
+  is as for development_6.
 
 Top-1 counts a hit when the verdict names the withheld effect, or names an alias group
 (``verdict.aliases``: candidates the window cannot tell from the named one, decided by the
@@ -152,9 +171,12 @@ SPLITS = {
                            (0.4, 0.8), REPORTED_PAIRS, 13001, "reported"),
     "development_5": Split(("agc1/iGrow/d058/impute", "agc3-exp1/MondayLettuce/d022/impute"),
                            (0.4, 0.8), REPORTED_PAIRS, 17001, "reported"),
-    "reported": Split(("agc1/deep_greens/d058/impute",
-                       "agc3-exp1/DigitalCucumbers/d018/impute"),
-                      (0.4, 0.8), REPORTED_PAIRS, 21001, "reported"),
+    "development_6": Split(("agc1/deep_greens/d058/impute",
+                            "agc3-exp1/DigitalCucumbers/d018/impute"),
+                           (0.4, 0.8), REPORTED_PAIRS, 21001, "reported"),
+    "reported": Split(("agc1/Reference(Growers)/d058/impute",
+                       "agc3-exp1/VeggieMight/d026/impute"),
+                      (0.4, 0.8), REPORTED_PAIRS, 25001, "reported"),
 }
 #: The artifact id and file stem of each split's tables and figure.
 ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
@@ -163,7 +185,8 @@ ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
              "development_2": ("gap:benchmark_development_2", "gap_benchmark_development_2"),
              "development_3": ("gap:benchmark_development_3", "gap_benchmark_development_3"),
              "development_4": ("gap:benchmark_development_4", "gap_benchmark_development_4"),
-             "development_5": ("gap:benchmark_development_5", "gap_benchmark_development_5")}
+             "development_5": ("gap:benchmark_development_5", "gap_benchmark_development_5"),
+             "development_6": ("gap:benchmark_development_6", "gap_benchmark_development_6")}
 OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
     "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
                 1.5, 2.0),

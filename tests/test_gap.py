@@ -153,12 +153,12 @@ def test_null_twin_supports_nothing_and_says_the_gap_is_within_noise(tmp_path, c
     # a null twin's gap is within noise, so the family-wise max-T test was run and applied
     assert not d["noise"]["gap_exceeds_noise"]
     ft = d["noise"]["family_test"]
-    assert ft["alpha"] == 0.05 and ft["draws"] == 4000 and ft["critical_shrinkage"] > 0
+    assert ft["alpha"] == 0.01 and ft["draws"] == 4000 and ft["critical_shrinkage"] > 0
     assert all(0 < c["family_p"] <= 1 for c in d["candidates"])
-    assert top["family_p"] > 0.05 or not top["ci_low"] > 0
-    assert ("pass the family-wise max-T test over 4 candidates under the noise model (5% in "
+    assert top["family_p"] > 0.01 or not top["ci_low"] > 0
+    assert ("pass the family-wise max-T test over 4 candidates under the noise model (1% in "
             f"all); the top one, {top['effect']}, has p = {top['family_p']:.4f} (supported only "
-            "at or below 0.05)") in printed
+            "at or below 0.01)") in printed
 
 
 def test_within_noise_a_candidate_needs_the_family_wise_p():
@@ -176,8 +176,8 @@ def test_within_noise_a_candidate_needs_the_family_wise_p():
     assert not _passes(cand(-0.01), True, s)
     assert not _passes(cand(0.05, shrink=0.04), True, s)      # below min_shrinkage
     assert not _passes(cand(0.05), False, s)                  # within noise, test missing
-    assert not _passes(cand(0.05, family_p=0.06), False, s)
-    assert _passes(cand(0.05, family_p=0.05), False, s)
+    assert not _passes(cand(0.05, family_p=0.011), False, s)
+    assert _passes(cand(0.05, family_p=0.01), False, s)
     assert not _passes(cand(-0.01, family_p=0.001), False, s)  # both tests are needed
 
 

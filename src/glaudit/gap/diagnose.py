@@ -93,7 +93,7 @@ class Settings:
     margin: float = 0.02          # over the runner-up's shrinkage
     min_step_gain: float = 0.05   # further held-out shrinkage per added effect (of J_before)
     none_factor: float = 1.3      # gap within noise: J_before <= none_factor * J_noise
-    family_alpha: float = 0.05    # within noise: family-wise level of the max-T test
+    family_alpha: float = 0.01    # within noise: family-wise level of the max-T test
     n_null_draws: int = 4000      # noise series of the max-T test (glaudit.gap.nulltest)
     residual_factor: float = 1.5  # explained: held-out J_after <= residual_factor * J_noise
     min_explained: float = 0.8    # ... or explained_above_noise >= min_explained
