@@ -90,13 +90,32 @@ Splits (each fixed before it was run; :data:`SPLITS` holds them):
   support; no null twin of any split has p ≤ 0.01 with its held-out CI above zero. Having been
   seen, it is development data; its committed outputs are those of 5d82ecc (their ``split``
   column says ``reported``).
-* **reported**: editions 1 and 3 on windows used by no other split, of teams used by no other
-  split whose heating and CO2 dosing are logged throughout
+* **development_7**: editions 1 and 3 on windows used by no other split, of teams used by no
+  other split whose heating and CO2 dosing are logged throughout
   (``agc1/Reference(Growers)/d058/impute``, the middle window of AGC1;
   ``agc3-exp1/VeggieMight/d026/impute``, a window of AGC3-exp1 whose weather no other split
   uses), the development design with noise seeds from 25001; declared in the commit that set
-  ``family_alpha`` to 0.01, before any case of it ran. Every other threshold of ``Settings``
-  is as for development_6.
+  ``family_alpha`` to 0.01 (face474), before any case of it ran. Reported at face474: top-1
+  0.86 on its 78 observable twins (strict 0.86; 0.95 where the gap exceeds ``none_factor`` ×
+  the noise J), where 0.95, shrinkage within 10 pp 0.93, null 0/6, out-of-library 0/6. Eight
+  of its eleven misses were within noise, among them three with the withheld effect first at
+  max-T p ≤ 0.001 whose six-block bootstrap CI held zero, and two at p 0.011 and 0.012.
+  Prototypes of two changes were checked on the 39 observable within-noise twins of
+  development_4 to development_7 (and their 22 null and out-of-library twins within noise):
+  judging the gap within noise on the cross-fitted shrinkage with the noise model's CI in
+  place of the block bootstrap's passed the withheld effect, ranked first, on 20 against 19
+  (that CI is wide: a shrinkage within noise is a ratio of two noisy norms of similar size),
+  so it was not adopted; a magnitude grid twice as fine (steps of √2, :data:`glaudit.gap.
+  nulltest.STEPS`) passed it on 21, with no null or out-of-library twin below p 0.03, and was
+  adopted. Having been seen, it is development data; its committed outputs are those of
+  face474 (their ``split`` column says ``reported``).
+* **reported**: editions 2 and 3 on windows whose weather no other split uses
+  (``agc2/Reference/d120/impute``, in the last third of AGC2;
+  ``agc3-exp1/Koala/d034/impute``, a team of AGC3-exp1 used by no other split, its heating
+  and CO2 dosing logged throughout; no AGC1 team whose CO2 dosing is logged is left unused),
+  the development design with noise seeds from 29001; declared in the commit that adopted
+  the finer magnitude grid, before any case of it ran. Every other threshold of
+  ``Settings`` is as for development_7.
 
 Top-1 counts a hit when the verdict names the withheld effect, or names an alias group
 (``verdict.aliases``: candidates the window cannot tell from the named one, decided by the
@@ -174,9 +193,11 @@ SPLITS = {
     "development_6": Split(("agc1/deep_greens/d058/impute",
                             "agc3-exp1/DigitalCucumbers/d018/impute"),
                            (0.4, 0.8), REPORTED_PAIRS, 21001, "reported"),
-    "reported": Split(("agc1/Reference(Growers)/d058/impute",
-                       "agc3-exp1/VeggieMight/d026/impute"),
-                      (0.4, 0.8), REPORTED_PAIRS, 25001, "reported"),
+    "development_7": Split(("agc1/Reference(Growers)/d058/impute",
+                            "agc3-exp1/VeggieMight/d026/impute"),
+                           (0.4, 0.8), REPORTED_PAIRS, 25001, "reported"),
+    "reported": Split(("agc2/Reference/d120/impute", "agc3-exp1/Koala/d034/impute"),
+                      (0.4, 0.8), REPORTED_PAIRS, 29001, "reported"),
 }
 #: The artifact id and file stem of each split's tables and figure.
 ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
@@ -186,7 +207,8 @@ ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
              "development_3": ("gap:benchmark_development_3", "gap_benchmark_development_3"),
              "development_4": ("gap:benchmark_development_4", "gap_benchmark_development_4"),
              "development_5": ("gap:benchmark_development_5", "gap_benchmark_development_5"),
-             "development_6": ("gap:benchmark_development_6", "gap_benchmark_development_6")}
+             "development_6": ("gap:benchmark_development_6", "gap_benchmark_development_6"),
+             "development_7": ("gap:benchmark_development_7", "gap_benchmark_development_7")}
 OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
     "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
                 1.5, 2.0),
@@ -382,6 +404,7 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
            "any_supported": any(c["supported"] for c in diag["candidates"]),
            "top_candidate": top["effect"], "top_shrinkage": top["heldout_shrinkage"],
            "top_ci_low": top["ci_low"], "top_p_family": top.get("family_p"),
+           "top_family_ci_low": top.get("family_ci_low"),
            "seconds": seconds}
     atomic_write_text(target, json.dumps(row, indent=1, default=float) + "\n")
     return row

@@ -73,6 +73,9 @@ from glaudit.gap import nulltest
 from glaudit.gap.noise import estimate_noise_sd, noise_j
 
 PENALTY = 1e3  # objective of a candidate whose replay failed (counted, never fatal)
+#: Replays kept per worker process (about 60 kB each for a 3-day window): enough for a whole
+#: diagnosis within noise, its continuous fits and the family-wise test's grid included.
+RAW_CACHE_SIZE = 2048
 
 
 class SolverError(GlauditError):
@@ -136,7 +139,7 @@ def evaluate(ctx: Context, fp: str, values: dict) -> R.ReplayResult:
     raw = _RAW.get(key)
     if raw is None:
         raw = R.replay(ctx, scenario=E.scenario(model))
-        if len(_RAW) > 256:
+        if len(_RAW) >= RAW_CACHE_SIZE:
             _RAW.clear()
         _RAW[key] = raw
     if not sensor or not raw.ok:

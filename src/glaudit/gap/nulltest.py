@@ -8,7 +8,8 @@ null hypothesis is that the log is the default simulation plus the noise of
 standard deviations estimated from the log by :func:`~glaudit.gap.noise.estimate_noise_sd`).
 
 Each candidate is replayed once at a fixed grid of magnitudes (:func:`magnitude_grid`: the
-default and geometric steps away from it in the fitting coordinate). For the log and for each
+default and geometric steps away from it in the fitting coordinate, :data:`STEPS`, up to 30
+replays a candidate). For the log and for each
 of ``draws`` noise series drawn under the null, every candidate is fitted on the scoring half
 by picking the grid magnitude of least scoring J, and its held-out shrinkage
 1 − J_after / J_before is computed; T = the largest shrinkage over the candidates. A
@@ -36,8 +37,13 @@ from glaudit.gap import cells as C
 from glaudit.gap.effects import Effect
 from glaudit.gap.noise import PHI
 
-#: Steps away from the default in the fitting coordinate (0..1 over the prior range).
-STEPS = 0.005 * 2.0 ** np.arange(8)
+#: Steps away from the default in the fitting coordinate (0..1 over the prior range): from
+#: 0.005 to 0.64 by factors of √2. (Up to 2026-12-18 by factors of 2, eight a side: a log's
+#: grid fit then lay up to a factor √2 from its best magnitude, which costs a true effect more
+#: shrinkage than it costs the noise draws; on the 39 observable within-noise twins of
+#: development_4 to development_7 the finer grid passes the withheld effect on 21 against 19,
+#: and no null twin of those splits gets p below 0.03.)
+STEPS = 0.005 * 2.0 ** (np.arange(15) / 2)
 
 
 def magnitude_grid(effect: Effect) -> list[float]:
