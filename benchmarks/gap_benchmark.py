@@ -114,8 +114,12 @@ Splits (each fixed before it was run; :data:`SPLITS` holds them):
   ``agc3-exp1/Koala/d034/impute``, a team of AGC3-exp1 used by no other split, its heating
   and CO2 dosing logged throughout; no AGC1 team whose CO2 dosing is logged is left unused),
   the development design with noise seeds from 29001; declared in the commit that adopted
-  the finer magnitude grid, before any case of it ran. Every other threshold of
-  ``Settings`` is as for development_7.
+  the finer magnitude grid (6b929e6), before any case of it ran. Every other threshold of
+  ``Settings`` is as for development_7. Reported at 6b929e6: top-1 0.94 on its 77 observable
+  twins (strict 0.94; 0.97 where the gap exceeds ``none_factor`` × the noise J; 5 of the 8
+  within noise), where 1.00, shrinkage within 10 pp 0.95, null 0/6, out-of-library 0/6,
+  12 s per diagnosis; one misattribution, within noise (29001: leakage named a temperature
+  sensor offset).
 
 Top-1 counts a hit when the verdict names the withheld effect, or names an alias group
 (``verdict.aliases``: candidates the window cannot tell from the named one, decided by the
