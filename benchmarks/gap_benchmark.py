@@ -408,7 +408,6 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
            "any_supported": any(c["supported"] for c in diag["candidates"]),
            "top_candidate": top["effect"], "top_shrinkage": top["heldout_shrinkage"],
            "top_ci_low": top["ci_low"], "top_p_family": top.get("family_p"),
-           "top_family_ci_low": top.get("family_ci_low"),
            "seconds": seconds}
     atomic_write_text(target, json.dumps(row, indent=1, default=float) + "\n")
     return row
