@@ -2,6 +2,7 @@
 import json
 import shutil
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -100,7 +101,8 @@ def _context_dir(tmp_path):
     d.mkdir()
     times = pd.date_range("2020-01-01", periods=30, freq="1h", tz="UTC+01:00")
     wx = pd.date_range("2020-01-01", periods=30 * 12, freq="5min", tz="UTC+01:00")
-    pd.DataFrame({"time": [t.isoformat() for t in wx], "radiation": 0.0, "t_out": 5.0,
+    sun = np.clip(500 * np.sin(2 * np.pi * (wx.hour + wx.minute / 60 - 6) / 24), 0, None)
+    pd.DataFrame({"time": [t.isoformat() for t in wx], "radiation": sun, "t_out": 5.0,
                   "rh_out": 80.0}).to_csv(d / "weather.csv", index=False)
     pd.DataFrame({"time": [t.isoformat() for t in times], "vent_lee": 10.0,
                   "t_pipe": 40.0}).to_csv(d / "actions.csv", index=False)
@@ -239,9 +241,16 @@ def test_export_context_refuses_a_non_empty_directory(mirror, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "not empty" in err and "--force" in err and "Traceback" not in err
     assert (busy / "weather.csv").read_text() == "mine\n"
-    assert main(["export-context", "--source", str(mirror), cid, str(busy), "--force"]) == 0
-    assert sorted(p.name for p in busy.iterdir()) == ["actions.csv", "context.json",
-                                                      "indoor.csv", "weather.csv"]
+    # --force replaces only a folder a glaudit command made
+    assert main(["export-context", "--source", str(mirror), cid, str(busy), "--force"]) == 2
+    assert "not made by glaudit" in capsys.readouterr().err
+    assert (busy / "weather.csv").read_text() == "mine\n"
+    ours = tmp_path / "ours"
+    assert main(["export-context", "--source", str(mirror), cid, str(ours)]) == 0
+    assert main(["export-context", "--source", str(mirror), cid, str(ours), "--force"]) == 0
+    assert sorted(p.name for p in ours.iterdir()) == [".glaudit-output", "actions.csv",
+                                                      "context.json", "indoor.csv",
+                                                      "weather.csv"]
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left
     # a path under a file, and a file as the directory: messages, not tracebacks
     f = tmp_path / "file.txt"

@@ -81,3 +81,25 @@ def test_claim_ids_are_unique_and_registration_refuses_a_duplicate():
     c = next(iter(claims.REGISTRY.values()))
     with pytest.raises(ValueError, match="twice"):
         claims.register(c)
+
+
+@pytest.mark.parametrize("direction", [-1.0, 1.0, "alternating"])
+def test_no_verdict_moves_within_the_declared_reproduction_tolerances(tmp_path, direction):
+    """Every column that may move on another machine (glaudit.tolerances), moved to the edge
+    of its tolerance, changes no claim's verdict."""
+    import numpy as np
+
+    from glaudit.tolerances import TOLERANCES
+
+    moved = tmp_path / "tables"
+    shutil.copytree(paths.TABLES, moved)
+    for table, columns in TOLERANCES.items():
+        f = pd.read_csv(moved / table)
+        for column, tol in columns.items():
+            sign = (np.resize([1.0, -1.0], len(f)) if direction == "alternating"
+                    else direction)
+            f[column] = f[column] + sign * tol
+        f.to_csv(moved / table, index=False)
+    before = claims.evaluate(paths.TABLES).set_index("id")["verdict"]
+    after = claims.evaluate(moved).set_index("id")["verdict"]
+    assert after.to_dict() == before.to_dict()

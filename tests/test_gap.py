@@ -98,7 +98,8 @@ def test_twin_diagnose_round_trip_names_the_withheld_effect(tmp_path, capsys):
     twin_dir, out = tmp_path / "twin", tmp_path / "diag"
     assert main(["twin", "--context", CID, "--effect", "sensor_offset_t=1.5", "--seed", "4",
                  "--out", str(twin_dir)]) == 0
-    assert {p.name for p in twin_dir.iterdir()} == {"weather.csv", "actions.csv", "indoor.csv",
+    assert {p.name for p in twin_dir.iterdir()} == {".glaudit-output", "weather.csv",
+                                                    "actions.csv", "indoor.csv",
                                                     "context.json", "twin.json"}
     assert main(["diagnose", "--data", str(twin_dir), "--effects",
                  "leakage,cover_heat_transfer,sensor_offset_t,sensor_offset_rh,sensor_lag_t",
@@ -377,7 +378,7 @@ def test_diagnose_refuses_a_non_empty_output_and_the_input_itself(ctx, tmp_path,
     assert (busy / "keep.txt").read_text() == "mine"
     before = sorted(p.name for p in data.iterdir())
     _run_refused(["diagnose", "--data", str(data), "--effects", "sensor_offset_t", "--out",
-                  str(data)], capsys, "is (or holds) the input")
+                  str(data)], capsys, "is the input")
     assert sorted(p.name for p in data.iterdir()) == before
 
 
@@ -402,7 +403,7 @@ def test_contexts_all_lists_every_qualifying_window(store, capsys):
     assert every.loc[every.selected, "id"].tolist() == picked["id"].tolist()
     assert main(["contexts", "--all", "--sources", "agc2"]) == 0
     assert len(capsys.readouterr().out.split()) == len(every)
-    _run_refused(["contexts", "--max-windows", "0"], capsys, "--max-windows 0")
+    _run_refused(["contexts", "--max-windows", "0"], capsys, "--max-windows: 0")
 
 
 def _benchmark():

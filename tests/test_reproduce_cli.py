@@ -117,7 +117,7 @@ def test_cli_export_context(mirror, tmp_path, capsys):
     assert cli.main(["export-context", "--source", str(mirror), "agc4/Trigger/d001/impute",
                      str(tmp_path / "c")]) == 0
     assert sorted(p.name for p in (tmp_path / "c").iterdir()) == [
-        "actions.csv", "context.json", "indoor.csv", "weather.csv"]
+        ".glaudit-output", "actions.csv", "context.json", "indoor.csv", "weather.csv"]
 
 
 def test_python_m_glaudit_help():
@@ -160,6 +160,38 @@ def test_compare_tables_names_the_first_differing_cell(tmp_path):
     assert "not committed" in reproduce.compare_tables(tmp_path / "none.csv", b)
 
 
+def test_declared_tolerances_apply_to_their_columns_only(tmp_path, monkeypatch):
+    from glaudit import tolerances
+
+    monkeypatch.setitem(tolerances.TOLERANCES, "t.csv", {"delta_J": 1e-3})
+    a, b = tmp_path / "t.csv", tmp_path / "fresh.csv"
+    a.write_text("context,delta_J,n\nx,-0.05164,32\n")
+    b.write_text("context,delta_J,n\nx,-0.05135,32\n")  # the reviewer's machine
+    assert reproduce.compare_tables(a, b) is None
+    dev = reproduce.deviation(a, b)
+    assert dev.column == "delta_J" and dev.max_abs == pytest.approx(2.9e-4)
+    assert dev.max_rel == pytest.approx(2.9e-4 / 0.05164)
+    b.write_text("context,delta_J,n\nx,-0.05035,32\n")
+    assert "beyond its tolerance 0.001" in reproduce.compare_tables(a, b)
+    b.write_text("context,delta_J,n\nx,-0.05164,31\n")  # an undeclared column stays exact
+    assert "column 'n'" in reproduce.compare_tables(a, b)
+    b.write_text("context,delta_J,n\ny,-0.05164,32\n")  # text never has a tolerance
+    assert "column 'context'" in reproduce.compare_tables(a, b)
+    assert reproduce.deviation(a, a) is None
+
+
+def test_every_tolerance_names_a_committed_table_and_column():
+    import csv
+
+    from glaudit import paths
+    from glaudit.tolerances import TOLERANCES
+
+    for table, columns in TOLERANCES.items():
+        header = next(csv.reader((paths.TABLES / table).open()))
+        assert set(columns) <= set(header), (table, set(columns) - set(header))
+        assert all(0 < t for t in columns.values())
+
+
 def test_check_reports_differences_of_a_re_executed_table(tmp_path, monkeypatch):
     committed, scratch = tmp_path / "tables", tmp_path / "scratch"
     committed.mkdir()
@@ -170,13 +202,13 @@ def test_check_reports_differences_of_a_re_executed_table(tmp_path, monkeypatch)
         d.mkdir(parents=True)
         (d / "t.csv").write_text("x\n2\n")
         (d / "manifest.json").write_text(json.dumps([{"id": "S0", "path": "t.csv",
-                                                      "notebook": "00_x"}]))
+                                                      "notebook": "00_data"}]))
     monkeypatch.setattr(reproduce, "run", fake_run)
     monkeypatch.setattr(reproduce.paths, "TABLES", committed)
     monkeypatch.setattr(reproduce.paths, "FIGURES", tmp_path / "figures")
-    diffs = reproduce.check("paper", ["00_x"], scratch=scratch, log=lambda *_: None)
-    assert [str(d) for d in diffs] == ["S0 (t.csv, 00_x): first difference at line 2, column "
-                                       "'x': committed '1', re-executed '2'"]
+    diffs = reproduce.check("paper", ["00_data"], scratch=scratch, log=lambda *_: None)
+    assert [str(d) for d in diffs] == ["S0 (t.csv, 00_data): first difference at line 2, "
+                                       "column 'x': committed '1', re-executed '2'"]
     with pytest.raises(ConfigError, match="commits no tables"):
         reproduce.check("smoke")
 

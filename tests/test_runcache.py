@@ -42,14 +42,18 @@ def test_the_key_follows_every_field_of_the_configuration():
         assert runcache.key(changed) != runcache.key(base)
 
 
-def test_a_corrupt_entry_is_refused_naming_the_file(tmp_path):
+def test_a_corrupt_entry_is_reported_and_rebuilt(tmp_path, caplog):
     config = {"k": 1}
     target = runcache.path("kind", config, tmp_path)
     target.parent.mkdir(parents=True)
-    target.write_text('{"truncated": ')
-    with pytest.raises(ConfigError, match=target.name):
-        runcache.load("kind", config, tmp_path)
-    assert target.read_text() == '{"truncated": '  # nothing overwritten
+    for corrupt in ('{"truncated": ', "[1, 2]", "\x00\x00"):
+        target.write_text(corrupt)
+        with caplog.at_level("WARNING", logger="glaudit"):
+            assert runcache.load("kind", config, tmp_path) is None  # recompute, never fatal
+        assert target.name in caplog.text and "recomputing" in caplog.text
+        caplog.clear()
+    runcache.save("kind", config, {"x": 1}, tmp_path)  # the recomputed entry replaces it
+    assert runcache.load("kind", config, tmp_path) == {"x": 1}
 
 
 def test_the_record_field_is_reserved(tmp_path):

@@ -2,8 +2,13 @@
 effects | twin | diagnose``.
 
 Exit codes: 0 success; 2 bad input or usage (a message naming the file, column or value, no
-traceback); 1 a failure of ours or of the solver (a message and where to look); 130
-interrupted (one line; nothing partial is left behind)."""
+traceback; nothing is written); 1 a failure of ours, or of the solver on input that passed
+validation (one line; ``-v`` for the detail); 130 interrupted (Ctrl-C) and 143 terminated
+(SIGTERM), each with one line and nothing partial left behind.
+
+Outputs never destroy inputs: ``--force`` replaces only a folder that a glaudit command made,
+never the AGC mirror, the caches, the repository, an input or a folder that holds one; a
+second command writing the same output while the first runs is refused (exit 2)."""
 from __future__ import annotations
 
 import argparse
@@ -11,7 +16,9 @@ import json
 import logging
 import os
 import shlex
+import signal
 import sys
+import threading
 
 from glaudit.errors import GlauditError
 
@@ -70,11 +77,12 @@ def cmd_contexts(a) -> int:
     from glaudit.data.store import open_store
     from glaudit.errors import ConfigError
 
-    if a.max_windows < 1:
-        raise ConfigError(f"--max-windows {a.max_windows}: must be at least 1")
     unknown = [s for s in a.sources or [] if s not in SOURCES]
     if unknown:
         raise ConfigError(f"unknown source(s) {unknown}; known: {', '.join(SOURCES)}")
+    twice = sorted({s for s in a.sources or [] if a.sources.count(s) > 1})
+    if twice:
+        raise ConfigError(f"--sources names {', '.join(twice)} more than once")
     store = open_store(a.source)
     spec = WindowSpec() if a.all else WindowSpec(max_windows=a.max_windows)
     df = listing.contexts(store, a.sources, spec, every=a.all, refresh=a.refresh)
@@ -95,13 +103,25 @@ def cmd_contexts(a) -> int:
 def cmd_export(a) -> int:
     from glaudit.data.contract import load_context, write_context_dir
     from glaudit.data.store import open_store
-    from glaudit.safeio import output_directory
+    from glaudit.safeio import check_output_directory, output_directory
 
+    check_output_directory(a.directory, force=a.force, protect=_source(a))
     ctx = load_context(open_store(a.source), a.id)
-    with output_directory(a.directory, force=a.force) as tmp:
+    with output_directory(a.directory, force=a.force, protect=_source(a)) as tmp:
         write_context_dir(ctx, tmp)
     print(f"wrote {a.id} to {a.directory}")
     return 0
+
+
+def _is_scored_trace(path) -> bool:
+    """Whether a file's header is that of a trace ``glaudit score`` wrote (an ``r_sum``
+    column): the only kind of file ``score --force`` replaces."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            header = f.readline(65536)
+    except OSError:
+        return False
+    return "r_sum" in [c.strip() for c in header.split(",")]
 
 
 def cmd_score(a) -> int:
@@ -110,15 +130,13 @@ def cmd_score(a) -> int:
     from glaudit import components as C
     from glaudit.errors import ConfigError
     from glaudit.reproduce import atomic_write
+    from glaudit.safeio import check_output_file
 
     src = Path(a.trace)
     target = Path(a.out) if a.out else src.with_name(src.stem + "_scored.csv")
     if target.exists() and src.exists() and target.resolve() == src.resolve():
         raise ConfigError(f"--out {target} is the input trace; choose another file")
-    if target.is_dir():
-        raise ConfigError(f"--out {target} is a directory; give a file name")
-    if target.exists() and not a.force:
-        raise ConfigError(f"{target} exists; pass --force to replace it or choose --out")
+    check_output_file(target, force=a.force, replaceable=_is_scored_trace)
     trace = C.read_trace(src)
     old = [c for c in trace.columns if c.startswith("r_")]
     if old:
@@ -155,6 +173,11 @@ def cmd_effects(a) -> int:
     return 0
 
 
+def _source(a) -> list:
+    """The command's ``--source`` mirror as a protected place (none when not given)."""
+    return [(a.source, f"the --source mirror {a.source}")] if getattr(a, "source", None) else []
+
+
 def _load_one_context(a):
     from glaudit.data.contract import load_context
     from glaudit.data.store import open_store
@@ -166,8 +189,19 @@ def cmd_claims(a) -> int:
     from pathlib import Path
 
     from glaudit import claims, paths
+    from glaudit.errors import ConfigError
 
-    t = claims.evaluate(Path(a.tables) if a.tables else paths.TABLES, a.notebook)
+    tables = Path(a.tables) if a.tables else paths.TABLES
+    if not tables.is_dir():
+        raise ConfigError(f"--tables {tables}: no such folder")
+    if not any(tables.glob("*.csv")):
+        raise ConfigError(f"--tables {tables}: holds no tables (*.csv); run `glaudit reproduce` "
+                          "or point at a folder of tables")
+    known = sorted({c.notebook for c in claims.REGISTRY.values()})
+    if a.notebook and a.notebook not in known:
+        raise ConfigError(f"--notebook {a.notebook!r}: no claims registered for it; notebooks "
+                          f"with claims: {', '.join(known)}")
+    t = claims.evaluate(tables, a.notebook)
     if a.json:
         print(json.dumps(t.to_dict("records"), indent=1))
         return 0
@@ -188,14 +222,22 @@ def cmd_report(a) -> int:
 
 
 def cmd_twin(a) -> int:
+    from glaudit.errors import ConfigError
     from glaudit.gap.effects import parse_assignment
     from glaudit.gap.twin import make_twin, write_twin
-    from glaudit.safeio import output_directory
+    from glaudit.safeio import check_output_directory, output_directory
 
-    values = dict(parse_assignment(x) for x in a.effect or [])
+    pairs = [parse_assignment(x) for x in a.effect or []]
+    names = [n for n, _ in pairs]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ConfigError(f"--effect names {', '.join(twice)} more than once; give each effect "
+                          "one magnitude")
+    values = dict(pairs)
+    check_output_directory(a.out, force=a.force, protect=_source(a))
     ctx = _load_one_context(a)
     twin, truth = make_twin(ctx, values, noise=a.noise, seed=a.seed)
-    with output_directory(a.out, force=a.force) as tmp:
+    with output_directory(a.out, force=a.force, protect=_source(a)) as tmp:
         write_twin(twin, truth, tmp)
     what = ", ".join(f"{k}={v:g}" for k, v in values.items()) or "no effect (null twin)"
     print(f"wrote twin of {ctx.id} ({what}; noise {a.noise}, seed {a.seed}) to {a.out}")
@@ -207,9 +249,11 @@ def cmd_diagnose(a) -> int:
     from glaudit.gap import report
     from glaudit.gap.diagnose import Settings, diagnose
     from glaudit.gap.effects import names
-    from glaudit.safeio import output_directory
+    from glaudit.safeio import check_output_directory, output_directory
 
     chosen = tuple(names(a.effects))
+    check_output_directory(a.out, force=a.force, inputs=[a.data] if a.data else [],
+                           protect=_source(a))
     if a.data:
         ctx, source, inputs = read_context_dir(a.data), a.data, [a.data]
     else:
@@ -217,7 +261,7 @@ def cmd_diagnose(a) -> int:
     if a.scheduler:
         from glaudit.executor import SCHEDULER_ENV
         os.environ[SCHEDULER_ENV] = a.scheduler
-    with output_directory(a.out, force=a.force, inputs=inputs) as tmp:
+    with output_directory(a.out, force=a.force, inputs=inputs, protect=_source(a)) as tmp:
         diag = diagnose(ctx, Settings(effects=chosen, seed=a.seed, n_jobs=a.n_jobs),
                         source=source)
         report.write(diag, tmp)
@@ -266,6 +310,28 @@ def cmd_reproduce(a) -> int:
     return 0
 
 
+def _seed(text: str) -> int:
+    """A seed: a whole number from 0 to 2**32 - 1 (what numpy's generators take)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 0 <= v < 2**32:
+        raise argparse.ArgumentTypeError(f"{v} is outside 0 .. 2**32 - 1")
+    return v
+
+
+def _positive(text: str) -> int:
+    """A whole number of at least 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{v}: must be at least 1")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="glaudit", description=__doc__)
     p.add_argument("-v", "--verbose", action="store_true")
@@ -293,7 +359,8 @@ def build_parser() -> argparse.ArgumentParser:
     _store_args(x)
     x.add_argument("--json", action="store_true", help="full records as JSON")
     x.add_argument("--sources", nargs="+", help="agc1 agc2 agc3-exp1 agc3-exp2 agc4")
-    x.add_argument("--max-windows", type=int, default=1, help="windows per team and policy")
+    x.add_argument("--max-windows", type=_positive, default=1,
+                   help="windows per team and policy")
     x.add_argument("--all", action="store_true", help="every qualifying candidate window "
                    "(daily stride, overlapping), not only the selected ones")
     x.add_argument("--refresh", action="store_true", help="rebuild the listing from the raw "
@@ -331,7 +398,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="an effect at a magnitude in the units `glaudit effects` lists "
                     "(repeatable; none = a null twin)")
     tw.add_argument("--noise", choices=["default", "none"], default="default")
-    tw.add_argument("--seed", type=int, default=0)
+    tw.add_argument("--seed", type=_seed, default=0, help="noise seed (0 or more)")
     tw.add_argument("--out", required=True, metavar="DIR")
     tw.add_argument("--force", action="store_true", help="replace a non-empty --out")
     tw.set_defaults(func=cmd_twin)
@@ -344,8 +411,9 @@ def build_parser() -> argparse.ArgumentParser:
     which.add_argument("--data", metavar="DIR", help="a contract directory (your own logs, "
                        "or a twin)")
     dg.add_argument("--effects", default="all", metavar="all|NAME,...")
-    dg.add_argument("--seed", type=int, default=0, help="bootstrap seed")
-    dg.add_argument("--n-jobs", type=int, default=None, help="parallel workers (default: cores)")
+    dg.add_argument("--seed", type=_seed, default=0, help="bootstrap seed (0 or more)")
+    dg.add_argument("--n-jobs", type=_positive, default=None,
+                    help="parallel workers (default: cores)")
     dg.add_argument("--scheduler", metavar="ADDRESS", help="fit candidates on a Dask cluster")
     dg.add_argument("--out", required=True, metavar="DIR")
     dg.add_argument("--force", action="store_true", help="replace a non-empty --out")
@@ -379,8 +447,24 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the program is, so that every output under construction is
+    removed on the way out (like Ctrl-C)."""
+
+
+def _terminate(signum, frame):
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
-    a = build_parser().parse_args(argv)
+    try:
+        a = build_parser().parse_args(argv)
+    except SystemExit as exc:  # argparse has printed the usage error (or --help)
+        return exc.code if isinstance(exc.code, int) else 2
+    previous = signal.getsignal(signal.SIGTERM)
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    if in_main_thread:
+        signal.signal(signal.SIGTERM, _terminate)
     # what the run cache records as the command (inherited by the notebooks' kernels)
     before = os.environ.get("GLAUDIT_COMMAND")
     os.environ["GLAUDIT_COMMAND"] = shlex.join(["glaudit", *(sys.argv[1:] if argv is None
@@ -388,6 +472,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return _main(a)
     finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
         if before is None:
             os.environ.pop("GLAUDIT_COMMAND", None)
         else:
@@ -402,6 +488,9 @@ def _main(a) -> int:
     except KeyboardInterrupt:
         print("glaudit: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print("glaudit: terminated (SIGTERM)", file=sys.stderr)
+        return 143
     except BrokenPipeError:  # e.g. `glaudit claims | head`: the reader stopped, not an error
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
@@ -409,8 +498,13 @@ def _main(a) -> int:
         from glaudit.gap.diagnose import SolverError
         from glaudit.reproduce import ReproduceError
 
+        if isinstance(exc, SolverError):  # one line; the solver's own messages go to -v
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            print(f"glaudit: error: {first}" + ("" if a.verbose else
+                  " (rerun with -v for the solver's messages)"), file=sys.stderr)
+            return 1
         print(f"glaudit: error: {exc}", file=sys.stderr)
-        return 1 if isinstance(exc, (ReproduceError, SolverError)) else 2
+        return 1 if isinstance(exc, ReproduceError) else 2
     except Exception as exc:  # a failure of ours: say so and where to look
         if a.verbose:
             raise

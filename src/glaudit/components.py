@@ -500,6 +500,10 @@ def score_frame(df: pd.DataFrame, crop: str, names=NAMES) -> pd.DataFrame:
 TRACE_KEYS = (*STATE_KEYS, *WEATHER_KEYS, *ACTION_KEYS)
 
 
+#: The largest trace ``glaudit score`` reads (a year of 5-minute steps is about 15 MiB).
+TRACE_MAX_BYTES = 256 * 2**20
+
+
 def read_trace(path) -> pd.DataFrame:
     """A user's per-timestep trace (CSV) checked for :func:`score_frame`.
 
@@ -515,12 +519,18 @@ def read_trace(path) -> pd.DataFrame:
     from glaudit.data.validate import check_frame
     from glaudit.errors import DataError
 
+    import io
+
+    from glaudit.data import csvio
+
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise DataError(path, "trace file does not exist")
+    text = csvio.read_text(path, max_bytes=TRACE_MAX_BYTES)
+    csvio.check_header(text, path)
     try:
-        df = pd.read_csv(path)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        df = pd.read_csv(io.StringIO(text))
+    except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise DataError(path, f"not a readable CSV table ({exc})") from None
     missing = [k for k in TRACE_KEYS if k not in df.columns]
     if missing:
@@ -548,6 +558,13 @@ def read_trace(path) -> pd.DataFrame:
         df[k] = num.astype(float)
     check_frame(df, "indoor", path)
     check_frame(df, "weather", path)
+    from glaudit.data.validate import MIN_CO2_MEDIAN
+
+    if df["co2_air"].median() < MIN_CO2_MEDIAN:
+        raise DataError(path, f"implausible units — the median is {df['co2_air'].median():g}, "
+                        "below any air's CO2 in ppm: this looks like percent by volume "
+                        "(multiply by 10000) or a fraction (by 1e6)", column="co2_air", row=2,
+                        value=float(df["co2_air"].iloc[0]))
     return df
 
 

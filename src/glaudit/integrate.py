@@ -44,7 +44,19 @@ log = logging.getLogger(__name__)
 #: gl-gym 0.3.2's CVODES options (``gl_gym.models.GreenLight.utils.define_model``) and the
 #: first trial step of each 5-min interval (s), chosen by measurement (see the module doc).
 CVODES_OPTIONS = {"abstol": 1e-4, "reltol": 1e-4, "max_num_steps": 7e4, "step0": 2.0}
-COMPILER_FLAGS = ("-O2", "-shared", "-fPIC")
+#: ``-ffp-contract=off``: a compiler that would fuse ``a*b + c`` into one rounding (clang, or gcc
+#: with an FMA target) gives other last bits, which the replay's CO2 proxy can amplify (see
+#: :mod:`glaudit.tolerances`). ``$GLAUDIT_CFLAGS`` adds flags (the reproducibility test builds
+#: the model with FMA contraction through it).
+COMPILER_FLAGS = ("-O2", "-ffp-contract=off", "-shared", "-fPIC")
+EXTRA_FLAGS_ENV = "GLAUDIT_CFLAGS"
+
+
+def compiler_flags() -> tuple[str, ...]:
+    """:data:`COMPILER_FLAGS` and the words of ``$GLAUDIT_CFLAGS``."""
+    import shlex
+
+    return COMPILER_FLAGS + tuple(shlex.split(os.environ.get(EXTRA_FLAGS_ENV, "")))
 NX, NU, ND, NP = 28, 6, 10, 208
 #: Inputs (t, x, z, p, u) the compiled model is differentiable in: the states only. CVODES needs
 #: nothing else (the Newton matrix), and the full Jacobian with its weather, parameter and
@@ -101,12 +113,13 @@ def compiled(fn, directory: Path | None = None):
             gen.generate()
         finally:
             os.chdir(cwd)
-        key = hashlib.sha256(src.read_bytes() + repr((ca.__version__, cc, COMPILER_FLAGS))
+        flags = compiler_flags()
+        key = hashlib.sha256(src.read_bytes() + repr((ca.__version__, cc, flags))
                              .encode()).hexdigest()[:16]
         lib = directory / f"{fn.name()}-{key}.so"
         if not lib.exists():
             out = Path(tmp) / lib.name
-            done = subprocess.run([cc, *COMPILER_FLAGS, str(src), "-o", str(out), "-lm"],
+            done = subprocess.run([cc, *flags, str(src), "-o", str(out), "-lm"],
                                   capture_output=True, text=True)
             if done.returncode != 0:
                 log.warning("compiling GreenLight failed (%s): interpreted CVODES is used",

@@ -10,14 +10,32 @@ NOTEBOOKS = ROOT / "notebooks"
 FIGURES = ROOT / "figures"
 TABLES = ROOT / "tables"
 BUILD = ROOT / "build"
-DATA = ROOT / "data"
+#: The variable that names a read-only local mirror of the AGC records.
+MIRROR_ENV = "GLAUDIT_AGC_MIRROR"
+CACHE_ENV = "GLAUDIT_CACHE"
+RUNS_ENV = "GLAUDIT_RUNS"
+
+
+def _env_folder(name: str) -> Path | None:
+    """The folder a variable names (``None`` when unset); a variable naming an existing file
+    is refused, naming it."""
+    env = os.environ.get(name)
+    if not env:
+        return None
+    folder = Path(env).expanduser()
+    if folder.exists() and not folder.is_dir():
+        from glaudit.errors import ConfigError
+
+        raise ConfigError(f"${name} = {env} is not a directory; point it at a folder (or unset "
+                          "it for the default)")
+    return folder
 
 
 def cache_dir() -> Path:
     """Download cache: ``$GLAUDIT_CACHE`` or the user cache folder (never inside the repo's git)."""
-    env = os.environ.get("GLAUDIT_CACHE")
-    if env:
-        return Path(env).expanduser()
+    env = _env_folder(CACHE_ENV)
+    if env is not None:
+        return env
     import pooch
 
     return Path(pooch.os_cache("glaudit"))
@@ -29,5 +47,5 @@ RUNS = ROOT / "runs"
 def run_cache_dir() -> Path:
     """The run cache (:mod:`glaudit.runcache`: PPO runs, calibration searches, diagnoses):
     ``$GLAUDIT_RUNS`` or ``runs/`` at the top of the checkout (generated, never inside data/)."""
-    env = os.environ.get("GLAUDIT_RUNS")
-    return Path(env).expanduser() if env else RUNS
+    env = _env_folder(RUNS_ENV)
+    return env if env is not None else RUNS

@@ -47,9 +47,14 @@ prepared once.
 """
 from __future__ import annotations
 
+import logging
+import os
+import sys
+import tempfile
+from collections.abc import Callable, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
-from collections.abc import Callable, Mapping
 
 import numpy as np
 import pandas as pd
@@ -384,12 +389,43 @@ def _checked(X, B) -> tuple:
     return (X, B), ""
 
 
+@contextmanager
+def quiet_solver():
+    """CasADi's own warnings, which its C++ code writes to the process's standard error (NaN
+    in a Jacobian, step-size failures: kilobytes per failed window), go to a temporary file
+    and from there to the ``glaudit.replay`` log (shown with ``glaudit -v``), not to the user's
+    terminal; the failure itself is reported as one line by the caller."""
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stderr (e.g. captured): nothing to do
+        yield
+        return
+    sys.stderr.flush()
+    saved = os.dup(fd)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), fd)
+        try:
+            yield
+        finally:
+            os.dup2(saved, fd)
+            os.close(saved)
+            sink.seek(0)
+            text = sink.read().decode(errors="replace").strip()
+            if text:
+                lines = text.splitlines()
+                logging.getLogger("glaudit.replay").info(
+                    "solver messages (%d lines), first: %s", len(lines), lines[0][:300])
+                logging.getLogger("glaudit.replay").debug("%s", text)
+
+
 def _integrate(inp: _Inputs, method: str):
     """((X, B), "") from one ``mapaccum`` call over the window, or ((None, None), reason) when the solver
     raises, or the states are non-finite or blow up (|T_air| > 80 °C)."""
     try:
-        return _checked(*_window_function(len(inp.d), method)(
-            inp.x0, inp.controls, inp.targets, inp.d.T, inp.p))
+        with quiet_solver():
+            out = _window_function(len(inp.d), method)(
+                inp.x0, inp.controls, inp.targets, inp.d.T, inp.p)
+        return _checked(*out)
     except RuntimeError as exc:
         return (None, None), f"solver: {str(exc).splitlines()[0][:200]}"
 
@@ -406,11 +442,12 @@ def _integrate_many(batch: list[_Inputs], method: str, threads: int) -> list:
     if threads <= 1 or m == 1:  # a one-thread map is slower than one call per window
         return [_integrate(b, method) for b in batch]
     try:
-        X, B = _batch_function(n, m, method, threads)(
-            np.column_stack([b.x0 for b in batch]),
-            np.hstack([b.controls for b in batch]), np.hstack([b.targets for b in batch]),
-            np.hstack([b.d.T for b in batch]),
-            np.hstack([np.repeat(b.p[:, None], n, axis=1) for b in batch]))
+        with quiet_solver():
+            X, B = _batch_function(n, m, method, threads)(
+                np.column_stack([b.x0 for b in batch]),
+                np.hstack([b.controls for b in batch]), np.hstack([b.targets for b in batch]),
+                np.hstack([b.d.T for b in batch]),
+                np.hstack([np.repeat(b.p[:, None], n, axis=1) for b in batch]))
     except RuntimeError:
         return [_integrate(b, method) for b in batch]
     X, B = np.asarray(X), np.asarray(B)

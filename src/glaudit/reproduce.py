@@ -188,12 +188,13 @@ def run(profile_name: str, only: list[str] | None = None, *, build_root: Path | 
     from papermill.exceptions import PapermillExecutionError
 
     profile = get_profile(profile_name)
+    chosen = notebooks(only, notebook_dir)  # an unknown name is refused before anything is made
     os.environ.setdefault("MPLBACKEND", "Agg")  # the kernel inherits it: no display needed
     figures, tables = output_dirs(profile, build_root)
     executed_dir = (build_root or paths.BUILD) / profile.name / "notebooks"
     executed_dir.mkdir(parents=True, exist_ok=True)
     done = []
-    for nb in notebooks(only, notebook_dir):
+    for nb in chosen:
         params = {"profile": profile.name, "figures_dir": str(figures),
                   "tables_dir": str(tables), **profile.parameters(nb.stem)}
         out = executed_dir / nb.name
@@ -222,39 +223,114 @@ class Difference:
         return f"{self.table}: {self.detail}"
 
 
-def compare_tables(committed: Path, fresh: Path) -> str | None:
-    """``None`` when two CSV tables are identical cell for cell (as written), else where they
-    first differ: the file line (the header is line 1), the column and both values."""
+def _cells(path: Path) -> list[list[str]]:
     import csv
+
+    return list(csv.reader(Path(path).read_text().splitlines()))
+
+
+def _number(text: str) -> float | None:
+    try:
+        v = float(text)
+    except ValueError:
+        return None
+    return v if v == v else None  # NaN never compares as a number
+
+
+def _within(x: str, y: str, tol: float) -> bool:
+    if x == y:
+        return True
+    a, b = _number(x), _number(y)
+    return tol > 0 and a is not None and b is not None and abs(a - b) <= tol
+
+
+def compare_tables(committed: Path, fresh: Path) -> str | None:
+    """``None`` when two CSV tables agree cell for cell (as written), a column of
+    :data:`glaudit.tolerances.TOLERANCES` to its declared tolerance, else where they first
+    differ: the file line (the header is line 1), the column and both values."""
+    from glaudit.tolerances import tolerance
 
     if not committed.is_file():
         return "not committed (the re-execution made a table the repository does not hold)"
-    a = list(csv.reader(committed.read_text().splitlines()))
-    b = list(csv.reader(fresh.read_text().splitlines()))
+    a, b = _cells(committed), _cells(fresh)
     if a[:1] != b[:1]:
         return f"columns differ: committed {a[:1]} vs re-executed {b[:1]}"
     header = a[0] if a else []
     for i, (ra, rb) in enumerate(zip(a[1:], b[1:]), start=2):
-        if ra != rb:
-            for j, (x, y) in enumerate(zip(ra, rb)):
-                if x != y:
-                    col = header[j] if j < len(header) else f"#{j}"
-                    return (f"first difference at line {i}, column {col!r}: committed {x!r}, "
-                            f"re-executed {y!r}")
+        if ra == rb:
+            continue
+        if len(ra) != len(rb):
             return f"line {i} has {len(ra)} vs {len(rb)} cells"
+        for j, (x, y) in enumerate(zip(ra, rb)):
+            col = header[j] if j < len(header) else f"#{j}"
+            if not _within(x, y, tolerance(committed.name, col)):
+                tol = tolerance(committed.name, col)
+                beyond = f" (beyond its tolerance {tol:g})" if tol else ""
+                return (f"first difference at line {i}, column {col!r}: committed {x!r}, "
+                        f"re-executed {y!r}{beyond}")
     if len(a) != len(b):
         return f"committed has {len(a) - 1} data rows, re-executed {len(b) - 1}"
     return None
+
+
+@dataclass
+class Deviation:
+    """The largest numeric deviation of a re-executed table from the committed one."""
+
+    table: str
+    max_abs: float
+    max_rel: float
+    column: str
+
+    def __str__(self) -> str:
+        return (f"{self.table}: max |deviation| {self.max_abs:.3g} (column {self.column!r}), "
+                f"max relative {self.max_rel:.3g}")
+
+
+def deviation(committed: Path, fresh: Path) -> Deviation | None:
+    """Max absolute and relative deviation over the numeric cells that differ (``None`` when
+    every cell is identical, or the tables cannot be compared cell by cell)."""
+    if not committed.is_file():
+        return None
+    a, b = _cells(committed), _cells(fresh)
+    if a[:1] != b[:1] or len(a) != len(b):
+        return None
+    header = a[0] if a else []
+    max_abs, max_rel, column = 0.0, 0.0, None
+    for ra, rb in zip(a[1:], b[1:]):
+        for j, (x, y) in enumerate(zip(ra, rb)):
+            u, v = _number(x), _number(y)
+            if x == y or u is None or v is None:
+                continue
+            d = abs(u - v)
+            max_rel = max(max_rel, d / abs(u) if u else float("inf"))
+            if column is None or d > max_abs:
+                max_abs, column = d, header[j] if j < len(header) else f"#{j}"
+    return None if column is None else Deviation(committed.name, max_abs, max_rel, column)
 
 
 def check(profile_name: str, only: list[str] | None = None, *, scratch: Path | None = None,
           log=print) -> list[Difference]:
     """Re-execute notebooks of a profile into a scratch folder and compare every table they
     write with the committed one (``tables/`` for ``paper``). Returns the differences."""
+    import shutil
+
     profile = get_profile(profile_name)
     if not profile.writes_repo_outputs:
         raise ConfigError(f"profile {profile_name!r} commits no tables to check against")
-    scratch = Path(scratch or tempfile.mkdtemp(prefix="glaudit-check-"))
+    notebooks(only)  # an unknown name is refused before anything is made
+    if scratch is None:
+        scratch = Path(tempfile.mkdtemp(prefix="glaudit-check-"))
+        try:
+            found = check(profile_name, only, scratch=scratch, log=log)
+        except ReproduceError:
+            raise  # the executed copy in the scratch folder shows the failing cell
+        except BaseException:
+            shutil.rmtree(scratch, ignore_errors=True)
+            raise
+        shutil.rmtree(scratch, ignore_errors=True)
+        return found
+    scratch = Path(scratch)
     run(profile_name, only, build_root=scratch, log=log)
     _, fresh_tables = output_dirs(profile, scratch)
     _, committed = output_dirs(profile)
@@ -264,7 +340,11 @@ def check(profile_name: str, only: list[str] | None = None, *, scratch: Path | N
         name = Path(entry["path"]).name
         if not name.endswith(".csv"):
             continue
+        label = f"{entry['id']} ({name}, {entry['notebook']})"
         diff = compare_tables(committed / name, fresh_tables / name)
         if diff:
-            out.append(Difference(f"{entry['id']} ({name}, {entry['notebook']})", diff))
+            out.append(Difference(label, diff))
+        dev = deviation(committed / name, fresh_tables / name)
+        if dev is not None:
+            log(f"{'DIFFERS' if diff else 'within tolerance'}: {label}: {dev}")
     return out

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import os
 import sys
@@ -83,21 +84,33 @@ def jsonable(obj):
 
 
 def _read(target: Path) -> dict:
-    """An entry's JSON; a file that is not valid JSON is refused, naming it, rather than
-    silently recomputed over."""
+    """An entry's JSON; a file that is not a valid entry raises :class:`CorruptEntry`, naming
+    it."""
     try:
-        return json.loads(target.read_text())
+        body = json.loads(target.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cache entry {target} is not valid JSON ({exc}); delete it to "
-                          "recompute") from None
+        raise CorruptEntry(f"cache entry {target} is not valid JSON ({exc})") from None
+    if not isinstance(body, dict):
+        raise CorruptEntry(f"cache entry {target} does not hold a JSON object")
+    return body
+
+
+class CorruptEntry(ConfigError):
+    """A cache entry that cannot be read (truncated, or not an entry)."""
 
 
 def load(kind: str, config: dict, cache: Path | str | None = None) -> dict | None:
-    """The payload cached for ``config`` (without its record), or ``None``."""
+    """The payload cached for ``config`` (without its record), or ``None`` when there is none;
+    an entry that cannot be read is reported (a warning naming it) and treated as absent, so
+    the caller recomputes it and its save replaces the corrupt file."""
     target = path(kind, config, cache)
     if not target.is_file():
         return None
-    payload = _read(target)
+    try:
+        payload = _read(target)
+    except CorruptEntry as exc:
+        logging.getLogger("glaudit").warning("%s; recomputing it", exc)
+        return None
     payload.pop(RECORD, None)
     return payload
 

@@ -370,10 +370,35 @@ def _read_valid(raw: pd.Series, path: Path) -> pd.Series:
     return s.map(VALID_TEXT).astype(bool)
 
 
+#: The columns each contract file may hold, besides ``time``.
+COLUMNS = {"weather.csv": tuple(WEATHER), "actions.csv": (*ACTIONS, "valid"),
+           "indoor.csv": tuple(TARGETS)}
+#: The largest contract file read (a season of 5-minute weather is about 10 MiB).
+MAX_FILE_BYTES = 64 * 2**20
+#: ISO 8601 date and clock time, optionally with seconds, fraction and a UTC offset.
+ISO_TIME = r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}(:\d{2}([.,]\d+)?)?\s*([Zz]|[+-]\d{2}(:?\d{2})?)?$"
+
+
+def _check_iso(raw: pd.Series, path: Path, column: str = "time") -> None:
+    """Refuse a time that is not ISO 8601 (``YYYY-MM-DDThh:mm[:ss][±hh:mm]``): day-first and
+    month-first dates are ambiguous, and a date without a clock time is not an hour."""
+    s = raw.astype("string").str.strip()
+    ok = s.str.match(ISO_TIME).fillna(False)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok.to_numpy())[0])
+        what = "blank time" if pd.isna(s.iloc[i]) or not s.iloc[i] else \
+            "not an ISO 8601 time (write YYYY-MM-DDThh:mm:ss with an offset such as +01:00; " \
+            "day-first or month-first dates are ambiguous)"
+        raise DataError(path, what, column=column, row=i + 2,
+                        value=None if pd.isna(raw.iloc[i]) else raw.iloc[i])
+
+
 def _read_contract_csv(path: Path, required: tuple[str, ...]) -> pd.DataFrame:
     df = csvio.read_csv_checked(path, required=("time", *required), text_columns=["time", "valid"],
-                                numeric=None)
+                                numeric=None, max_bytes=MAX_FILE_BYTES)
+    csvio.unknown_columns([c for c in df.columns if c != "time"], COLUMNS[path.name], path)
     bool_cols = [c for c in df.columns if c == "valid"]
+    _check_iso(df["time"], path)
     t = csvio.text_to_time(df["time"], path, "time")
     df = csvio.finish_time_index(df, t, path, drop_all_nan=False)
     for c in bool_cols:
@@ -383,6 +408,35 @@ def _read_contract_csv(path: Path, required: tuple[str, ...]) -> pd.DataFrame:
     df.attrs["repairs"]["all_nan_stretches"] = len(stretches)
     df.attrs["repairs"]["all_nan_rows"] = int(sum(n for _, n in stretches))
     return df
+
+
+MAX_JSON_BYTES = 1 * 2**20
+MAX_JSON_DEPTH = 20
+
+
+def _depth(obj, limit: int) -> int:
+    """Nesting depth of a JSON value, counted up to ``limit + 1``."""
+    if limit < 0 or not isinstance(obj, (dict, list)):
+        return 0
+    items = obj.values() if isinstance(obj, dict) else obj
+    return 1 + max((_depth(v, limit - 1) for v in items), default=0)
+
+
+def read_context_json(path: Path) -> dict:
+    """``context.json`` as a dict: a text file of at most 1 MiB holding one JSON object nested
+    at most :data:`MAX_JSON_DEPTH` deep; anything else is a :class:`DataError` naming it."""
+    text = csvio.read_text(path, max_bytes=MAX_JSON_BYTES)
+    try:
+        meta = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise DataError(path, f"invalid JSON: {exc}") from None
+    except RecursionError:
+        raise DataError(path, f"JSON nested deeper than {MAX_JSON_DEPTH} levels") from None
+    if not isinstance(meta, dict):
+        raise DataError(path, "must hold a JSON object ({...})")
+    if _depth(meta, MAX_JSON_DEPTH) > MAX_JSON_DEPTH:
+        raise DataError(path, f"JSON nested deeper than {MAX_JSON_DEPTH} levels")
+    return meta
 
 
 def read_context_dir(directory: str | Path) -> Context:
@@ -397,17 +451,15 @@ def read_context_dir(directory: str | Path) -> Context:
     if not d.is_dir():
         raise DataError(d, "context directory does not exist")
     for name in CONTEXT_FILES:
-        if not (d / name).is_file():
+        if not (d / name).exists():
             raise DataError(d / name, f"missing: a context directory needs {list(CONTEXT_FILES)}")
-    try:
-        meta = json.loads((d / "context.json").read_text())
-    except json.JSONDecodeError as exc:
-        raise DataError(d / "context.json", f"invalid JSON: {exc}") from exc
-    if not isinstance(meta, dict):
-        raise DataError(d / "context.json", "must hold a JSON object")
+    meta = read_context_json(d / "context.json")
     crop = meta.get("crop")
     if not crop:
         raise DataError(d / "context.json", "needs a 'crop' entry", column="crop")
+    if not isinstance(crop, str):
+        raise DataError(d / "context.json", "crop must be a name (a string)", column="crop",
+                        value=crop)
     weather = _read_contract_csv(d / "weather.csv", REQUIRED_WEATHER)
     actions = _read_contract_csv(d / "actions.csv", ())
     indoor = _read_contract_csv(d / "indoor.csv", tuple(TARGETS))
@@ -435,9 +487,10 @@ def read_context_dir(directory: str | Path) -> Context:
     if "valid" not in actions:
         actions["valid"] = indoor[list(TARGETS)].notna().all(axis=1).to_numpy()
     ctx = Context(meta["id"], crop, weather, actions, indoor, meta)
-    from glaudit.data.validate import check_context
+    from glaudit.data.validate import check_context, parse_split_time
 
     check_context(ctx, d)
+    meta["split_time"] = parse_split_time(meta["split_time"], d / "context.json").isoformat()
     return ctx
 
 

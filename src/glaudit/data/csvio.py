@@ -7,8 +7,11 @@ in ``frame.attrs["repairs"]``; nothing else is changed silently.
 """
 from __future__ import annotations
 
+import csv
+import difflib
 import io
-from collections.abc import Callable, Iterable, Mapping
+import re
+from collections.abc import Iterable, Mapping
 from datetime import timedelta, timezone
 from pathlib import Path
 
@@ -28,26 +31,70 @@ DUTCH_TZ = "Europe/Amsterdam"
 NA_STRINGS = ["NaN", "nan", "NAN", "", "NA", "null"]
 
 
-def read_text(path: Path) -> str:
-    """File text without BOM; missing or empty files are errors."""
+def read_text(path: Path, *, max_bytes: int | None = None) -> str:
+    """File text without BOM. Errors: a missing file, one that is not a regular file (a
+    folder, device or pipe, also behind a link), one larger than ``max_bytes`` (refused before
+    it is read), an empty one, and one that is not text (a NUL byte, or not UTF-8)."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise MissingFileError(path, "file not found")
-    data = path.read_bytes()
+    if not path.is_file():
+        raise DataError(path, "is not a regular file (a folder, device or pipe); give the "
+                              "path of a text file")
+    size = path.stat().st_size
+    if max_bytes is not None and size > max_bytes:
+        raise DataError(path, f"is {size / 2**20:.1f} MiB, larger than the {max_bytes / 2**20:g}"
+                              " MiB a file of this kind may be; is it the right file?")
+    with open(path, "rb") as f:
+        data = f.read() if max_bytes is None else f.read(max_bytes + 1)
+    if max_bytes is not None and len(data) > max_bytes:
+        raise DataError(path, f"holds more than the {max_bytes / 2**20:g} MiB a file of this "
+                              "kind may be; is it the right file?")
     if not data.strip():
         raise DataError(path, "file is empty")
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise DataError(path, f"is not a text file (a NUL byte at byte {nul})")
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise DataError(path, f"not UTF-8/ASCII text at byte {exc.start}") from exc
 
 
+def raw_header(text: str, sep: str = ",") -> list[str]:
+    """The column names of a CSV text's first line as written (stripped), before any reader
+    renames a duplicate."""
+    first = next(csv.reader(io.StringIO(text.split("\n", 1)[0]), delimiter=sep), [])
+    return [c.strip() for c in first]
+
+
+def check_header(text: str, path: Path, sep: str = ",") -> list[str]:
+    """The raw header, refusing a column name written twice (naming it and both positions)."""
+    names = raw_header(text, sep)
+    seen: dict[str, int] = {}
+    for k, name in enumerate(names, start=1):
+        if name and name in seen:
+            raise DataError(path, f"column name written twice in the header (fields {seen[name]}"
+                                  f" and {k}); keep one", column=name)
+        seen[name] = k
+    return names
+
+
+def unknown_columns(found: Iterable[str], known: Iterable[str], path: Path) -> None:
+    """Refuse a column the contract does not know, naming the nearest known one."""
+    known = list(known)
+    for name in found:
+        if name in known:
+            continue
+        near = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
+        hint = f"; did you mean {near[0]!r}?" if near else f"; known columns: {', '.join(known)}"
+        raise DataError(path, f"unknown column{hint}", column=name)
+
+
 def _check_field_counts(text: str, path: Path, sep: str) -> None:
     lines = text.splitlines()
     n = lines[0].count(sep) + 1
     if '"' in text:  # quoted fields may hold separators: count properly
-        import csv
-
         counts = [len(r) for r in csv.reader(io.StringIO(text), delimiter=sep)]
     else:
         counts = [ln.count(sep) + 1 if ln.strip() else 0 for ln in lines]
@@ -60,15 +107,18 @@ def _check_field_counts(text: str, path: Path, sep: str) -> None:
 def read_csv_checked(path: str | Path, *, required: Iterable[str] = (),
                      numeric: Iterable[str] | None = None, text_columns: Iterable[str] = (),
                      rename: Mapping[str, str] | None = None, sep: str = ",",
-                     check_fields: bool = True, all_text: bool = False) -> pd.DataFrame:
+                     check_fields: bool = True, all_text: bool = False,
+                     max_bytes: int | None = None) -> pd.DataFrame:
     """Read a CSV as strings, then convert numeric columns strictly.
 
-    ``required`` names (after stripping header spaces, before ``rename``) must be present.
-    ``numeric``: columns to convert (default: every column not in ``text_columns``); a cell that
-    is neither a number nor a missing-value marker raises, naming the column, line and value.
+    ``required`` names (after stripping header spaces, before ``rename``) must be present; a
+    name written twice in the header is refused. ``numeric``: columns to convert (default:
+    every column not in ``text_columns``); a cell that is neither a number nor a missing-value
+    marker raises, naming the column, line and value. ``max_bytes``: see :func:`read_text`.
     """
     path = Path(path)
-    text = read_text(path)
+    text = read_text(path, max_bytes=max_bytes)
+    check_header(text, path, sep)
     if check_fields:
         _check_field_counts(text, path, sep)
     try:
@@ -128,12 +178,38 @@ def excel_serial_to_time(values: pd.Series, path: Path, column: str) -> pd.Serie
                      index=values.index)
 
 
+#: A clock time followed by a UTC offset in any ISO 8601 form: ``Z``, ``±hh:mm``, ``±hhmm``,
+#: ``±hh``.
+_OFFSET = re.compile(r"^(?P<body>.*\d\d:\d\d(?::\d\d(?:[.,]\d+)?)?)\s*"
+                     r"(?P<offset>[Zz]|[+-]\d\d(?::?\d\d)?)$")
+
+
+def _offset_form(text: str | None) -> str | None:
+    """``text`` with its UTC offset written ``±hh:mm`` (``None`` when it has none)."""
+    if text is None or pd.isna(text):
+        return None
+    m = _OFFSET.match(text)
+    if not m:
+        return None
+    off = m["offset"]
+    if off in ("Z", "z"):
+        off = "+00:00"
+    elif len(off) == 3:
+        off = off + ":00"
+    elif ":" not in off:
+        off = off[:3] + ":" + off[3:]
+    return m["body"].replace(",", ".") + off
+
+
 def text_to_time(values: pd.Series, path: Path, column: str, *, fmt: str | None = None,
                  tz: str = DUTCH_TZ) -> pd.Series:
-    """Text timestamps → tz-aware. Strings with a UTC offset are converted; naive ones are
-    localized to ``tz`` (``"UTC"`` for naive UTC files)."""
+    """Text timestamps → tz-aware. Strings with a UTC offset (``Z``, ``±hh:mm``, ``±hhmm`` or
+    ``±hh``) are converted; naive ones are localized to ``tz`` (``"UTC"`` for naive UTC
+    files)."""
     s = values.astype("string").str.strip()
-    has_offset = s.str.contains(r"[+-]\d\d:\d\d$", regex=True).fillna(False)
+    normalised = s.map(_offset_form, na_action="ignore")
+    has_offset = normalised.notna() & s.notna()
+    s = s.where(~has_offset, normalised.astype("string"))
     if has_offset.any() and not has_offset[s.notna()].all():
         i = int(np.flatnonzero((~has_offset & s.notna()).to_numpy())[0])
         j = int(np.flatnonzero(has_offset.to_numpy())[0])
@@ -144,8 +220,13 @@ def text_to_time(values: pd.Series, path: Path, column: str, *, fmt: str | None 
         t = pd.to_datetime(s, format=fmt, errors="coerce", utc=True)
         t = t.dt.tz_convert(tz if tz != "UTC" else DUTCH_TZ)
     else:
-        t = pd.to_datetime(s, format=fmt, errors="coerce")
-        if t.notna().all():
+        try:
+            t = pd.to_datetime(s, format=fmt, errors="coerce")
+        except (ValueError, TypeError):  # e.g. a form pandas reads as tz-aware in some rows
+            t = pd.Series(pd.NaT, index=s.index)
+        if getattr(t.dt, "tz", None) is not None:
+            t = t.dt.tz_convert(tz if tz != "UTC" else DUTCH_TZ)
+        elif t.notna().all():
             try:
                 t = t.dt.tz_localize(tz, ambiguous="raise", nonexistent="raise")
             except Exception as exc:  # ambiguous or non-existent local times
@@ -232,5 +313,3 @@ def nan_stretches(mask: pd.Series | np.ndarray) -> list[tuple[int, int]]:
     starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
     return [(int(s), int(e - s)) for s, e in zip(starts, ends)]
 
-
-Parser = Callable[[pd.Series, Path, str], pd.Series]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 from dataclasses import asdict
 from pathlib import Path
 
@@ -60,10 +61,15 @@ def contexts(store: DataStore, sources: list[str] | None = None,
     folder = Path(cache or paths.cache_dir()) / "contexts"
     target = folder / f"{_key(store, sources, spec, every)}.json"
     if target.is_file() and not refresh:
-        entry = json.loads(target.read_text())
-        df = pd.DataFrame(entry["rows"], columns=entry["columns"])
-        df.attrs["omitted"] = entry["omitted"]
-        return df
+        try:
+            entry = json.loads(target.read_text())
+            df = pd.DataFrame(entry["rows"], columns=entry["columns"])
+            df.attrs["omitted"] = entry["omitted"]
+            return df
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            logging.getLogger("glaudit").warning(
+                "cache entry %s is unreadable (%s: %s); rebuilding it", target,
+                type(exc).__name__, exc)
     df = contract.all_windows(store, sources, spec) if every else \
         contract.list_contexts(store, sources, spec)
     out = df.copy()
@@ -72,7 +78,8 @@ def contexts(store: DataStore, sources: list[str] | None = None,
             out[c] = out[c].astype(str)
     entry = {"columns": list(out.columns), "rows": out.to_dict(orient="records"),
              "omitted": df.attrs.get("omitted", []), **provenance.record()}
-    folder.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(target, json.dumps(entry, default=str))
+    if len(out):  # an empty listing is an answer to report, not one to keep
+        folder.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(target, json.dumps(entry, default=str))
     out.attrs["omitted"] = entry["omitted"]
     return out

@@ -14,8 +14,7 @@ from pathlib import Path
 from glaudit.data.download import fetch_file
 from glaudit.data.registry import RECORDS, RawFile, files_of, raw_file, raw_files, verify
 from glaudit.errors import ChecksumError, DataError, MissingFileError
-
-MIRROR_ENV = "GLAUDIT_AGC_MIRROR"
+from glaudit.paths import MIRROR_ENV  # re-exported
 
 
 @dataclass(frozen=True)
