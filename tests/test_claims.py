@@ -85,20 +85,24 @@ def test_claim_ids_are_unique_and_registration_refuses_a_duplicate():
 
 @pytest.mark.parametrize("direction", [-1.0, 1.0, "alternating"])
 def test_no_verdict_moves_within_the_declared_reproduction_tolerances(tmp_path, direction):
-    """Every column that may move on another machine (glaudit.tolerances), moved to the edge
-    of its tolerance, changes no claim's verdict."""
-    import numpy as np
-
-    from glaudit.tolerances import TOLERANCES
+    """Every cell that may move on another machine (glaudit.tolerances), moved to the edge of
+    its tolerance (all up, all down, or alternating), changes no claim's verdict."""
+    from glaudit.tolerances import TOLERANCES, tolerance
 
     moved = tmp_path / "tables"
     shutil.copytree(paths.TABLES, moved)
     for table, columns in TOLERANCES.items():
-        f = pd.read_csv(moved / table)
-        for column, tol in columns.items():
-            sign = (np.resize([1.0, -1.0], len(f)) if direction == "alternating"
-                    else direction)
-            f[column] = f[column] + sign * tol
+        f = pd.read_csv(moved / table, dtype=str, keep_default_na=False)
+        for i in range(len(f)):
+            row = f.iloc[i].to_dict()
+            sign = (1.0 if i % 2 else -1.0) if direction == "alternating" else direction
+            for column in columns:
+                try:
+                    v = float(row[column])
+                except ValueError:  # text (a count like 10/40, a name): exact, not moved
+                    continue
+                f.loc[i, column] = reproduce.format_number(
+                    v + sign * tolerance(table, column, row))
         f.to_csv(moved / table, index=False)
     before = claims.evaluate(paths.TABLES).set_index("id")["verdict"]
     after = claims.evaluate(moved).set_index("id")["verdict"]

@@ -1,6 +1,7 @@
 """papermill reproduction (the smoke profile end to end), manifests, failures, and the CLI."""
 import json
 import re
+from pathlib import Path
 
 import nbformat
 import pytest
@@ -197,7 +198,7 @@ def test_check_reports_differences_of_a_re_executed_table(tmp_path, monkeypatch)
     committed.mkdir()
     (committed / "t.csv").write_text("x\n1\n")
 
-    def fake_run(profile, only, *, build_root, log):
+    def fake_run(profile, only, *, build_root, parameters, log):
         d = build_root / profile / "tables"
         d.mkdir(parents=True)
         (d / "t.csv").write_text("x\n2\n")
@@ -227,3 +228,24 @@ def test_every_table_uses_the_one_number_format(tmp_path):
     art.table(pd.DataFrame({"a": [0.123456, 1234.5], "n": [3, 4]}), "ext:x", "x")
     assert (tmp_path / "t" / "x.csv").read_text().splitlines() == ["a,n", "0.1235,3", "1234.5,4"]
     assert "0.1235" in (tmp_path / "t" / "x.tex").read_text()
+
+
+def test_calibration_tables_reproduce_with_another_model_build_and_job_count(mirror, tmp_path,
+                                                                            monkeypatch):
+    """What another machine changes: the model library built anew with other flags (FMA
+    contraction where the CPU has it: another rounding of every a*b + c, as another libm
+    variant gives), one thread, one worker. Notebook 06 re-executed so (its searches from the
+    committed run cache; every candidate and default replay recomputed) reproduces every table,
+    within the declared tolerances (glaudit.tolerances)."""
+    has_fma = " fma " in (Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists()
+                          else "").replace("\n", " ")
+    monkeypatch.setenv("GLAUDIT_CFLAGS", "-O3 -ffp-contract=fast" + (" -mfma" if has_fma else ""))
+    monkeypatch.setenv("GLAUDIT_CACHE", str(tmp_path / "cache"))  # a freshly built library
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")
+    monkeypatch.setenv("GLAUDIT_AGC_MIRROR", str(mirror))
+    lines = []
+    diffs = reproduce.check("paper", ["06_calibration"], scratch=tmp_path / "scratch",
+                            parameters={"n_jobs": 1}, log=lines.append)
+    assert [str(d) for d in diffs] == []
+    assert list((tmp_path / "cache" / "compiled").glob("*.so"))  # the new build was used
+    assert all("within tolerance" in x or x.startswith("[paper]") for x in lines), lines

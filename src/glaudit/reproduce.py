@@ -172,6 +172,19 @@ def notebooks(only: list[str] | None = None, notebook_dir: Path | None = None) -
     return [by[o] for o in only]
 
 
+def _declared(nb: Path) -> set[str]:
+    """The names a notebook's ``parameters`` cell assigns."""
+    import ast
+
+    import nbformat
+
+    for cell in nbformat.read(nb, as_version=4).cells:
+        if "parameters" in cell.metadata.get("tags", []):
+            return {t.id for node in ast.parse(cell.source).body if isinstance(node, ast.Assign)
+                    for t in node.targets if isinstance(t, ast.Name)}
+    return set()
+
+
 def _source_line(nb: Path, index: int) -> str:
     import nbformat
 
@@ -182,8 +195,10 @@ def _source_line(nb: Path, index: int) -> str:
 
 
 def run(profile_name: str, only: list[str] | None = None, *, build_root: Path | None = None,
-        notebook_dir: Path | None = None, log=print) -> list[Path]:
-    """Execute notebooks under a profile; return the executed notebook paths."""
+        notebook_dir: Path | None = None, parameters: dict | None = None,
+        log=print) -> list[Path]:
+    """Execute notebooks under a profile; return the executed notebook paths. ``parameters``
+    override the profile's for every notebook that declares them (e.g. ``{"n_jobs": 1}``)."""
     import papermill as pm
     from papermill.exceptions import PapermillExecutionError
 
@@ -197,6 +212,7 @@ def run(profile_name: str, only: list[str] | None = None, *, build_root: Path | 
     for nb in chosen:
         params = {"profile": profile.name, "figures_dir": str(figures),
                   "tables_dir": str(tables), **profile.parameters(nb.stem)}
+        params |= {k: v for k, v in (parameters or {}).items() if k in _declared(nb)}
         out = executed_dir / nb.name
         log(f"[{profile.name}] {nb.name} -> {_rel(out)}")
         try:
@@ -261,10 +277,11 @@ def compare_tables(committed: Path, fresh: Path) -> str | None:
             continue
         if len(ra) != len(rb):
             return f"line {i} has {len(ra)} vs {len(rb)} cells"
+        row = dict(zip(header, ra))
         for j, (x, y) in enumerate(zip(ra, rb)):
             col = header[j] if j < len(header) else f"#{j}"
-            if not _within(x, y, tolerance(committed.name, col)):
-                tol = tolerance(committed.name, col)
+            tol = tolerance(committed.name, col, row)
+            if not _within(x, y, tol):
                 beyond = f" (beyond its tolerance {tol:g})" if tol else ""
                 return (f"first difference at line {i}, column {col!r}: committed {x!r}, "
                         f"re-executed {y!r}{beyond}")
@@ -310,7 +327,7 @@ def deviation(committed: Path, fresh: Path) -> Deviation | None:
 
 
 def check(profile_name: str, only: list[str] | None = None, *, scratch: Path | None = None,
-          log=print) -> list[Difference]:
+          parameters: dict | None = None, log=print) -> list[Difference]:
     """Re-execute notebooks of a profile into a scratch folder and compare every table they
     write with the committed one (``tables/`` for ``paper``). Returns the differences."""
     import shutil
@@ -322,7 +339,7 @@ def check(profile_name: str, only: list[str] | None = None, *, scratch: Path | N
     if scratch is None:
         scratch = Path(tempfile.mkdtemp(prefix="glaudit-check-"))
         try:
-            found = check(profile_name, only, scratch=scratch, log=log)
+            found = check(profile_name, only, scratch=scratch, parameters=parameters, log=log)
         except ReproduceError:
             raise  # the executed copy in the scratch folder shows the failing cell
         except BaseException:
@@ -331,7 +348,7 @@ def check(profile_name: str, only: list[str] | None = None, *, scratch: Path | N
         shutil.rmtree(scratch, ignore_errors=True)
         return found
     scratch = Path(scratch)
-    run(profile_name, only, build_root=scratch, log=log)
+    run(profile_name, only, build_root=scratch, parameters=parameters, log=log)
     _, fresh_tables = output_dirs(profile, scratch)
     _, committed = output_dirs(profile)
     made = read_manifest(fresh_tables)
