@@ -412,10 +412,8 @@ def quiet_solver():
             sink.seek(0)
             text = sink.read().decode(errors="replace").strip()
             if text:
-                lines = text.splitlines()
                 logging.getLogger("glaudit.replay").info(
-                    "solver messages (%d lines), first: %s", len(lines), lines[0][:300])
-                logging.getLogger("glaudit.replay").debug("%s", text)
+                    "solver messages (%d lines):\n%s", len(text.splitlines()), text)
 
 
 def _integrate(inp: _Inputs, method: str):
