@@ -3,7 +3,8 @@ would break or mislead it is refused first (exit 2) with the file and column nam
 
 Every case a new user tried (issue: nothing lost, nothing silent) is a test here, on a real
 context exported from the mirror; the property-based test at the end mutates such a folder at
-random and checks that each mutation ends in a named refusal or in a valid result."""
+random and checks that each mutation ends in a named refusal (exit 2) or in a complete
+diagnosis: never exit 1, never a partial output."""
 from __future__ import annotations
 
 import json
@@ -337,10 +338,8 @@ def _apply(d: Path, m: tuple, rng: np.random.Generator) -> None:
           derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(mutations=st.lists(MUTATIONS, min_size=1, max_size=3), seed=st.integers(0, 2**16))
-def test_every_mutation_ends_in_a_named_refusal_or_a_valid_replay(exported, capsys, mutations,
-                                                                   seed):
-    from glaudit import replay as R
-
+def test_every_mutation_ends_in_a_named_refusal_or_a_valid_diagnosis(exported, capsys,
+                                                                      mutations, seed):
     rng = np.random.default_rng(seed)
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp) / "ctx"
@@ -354,10 +353,19 @@ def test_every_mutation_ends_in_a_named_refusal_or_a_valid_replay(exported, caps
         assert "Traceback" not in err and "internal error" not in err
         if code == 2:
             assert any(n in err for n in (*FILES, str(d))), (mutations, err)
-        else:  # what validate passes, the replay runs on
-            res = R.replay(contract.read_context_dir(d))
-            assert res.ok, (mutations, res.error)
+        else:  # what validate passes, diagnose runs on (one effect: seconds)
+            out = Path(tmp) / "diagnosis"
+            code = main(["diagnose", "--data", str(d), "--effects", "leakage", "--n-jobs", "1",
+                         "--out", str(out)])
+            err = capsys.readouterr().err
+            assert code in (0, 2), (mutations, err)
+            if code == 0:
+                assert {"diagnosis.json", "gap_map.csv", "candidates.csv"} <= \
+                    {p.name for p in out.iterdir()}
+            else:
+                assert not out.exists() and "Traceback" not in err, (mutations, err)
         assert {p.name: p.read_bytes() for p in d.iterdir()} == before  # inputs untouched
+        assert sorted(p.name for p in Path(tmp).iterdir()) in (["ctx"], ["ctx", "diagnosis"])
 
 
 def test_a_valid_folder_is_diagnosed_and_a_refused_one_leaves_no_output(exported, tmp_path,
