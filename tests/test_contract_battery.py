@@ -391,3 +391,121 @@ def test_data_error_names_the_location_in_its_fields(folder):
     e = info.value
     assert e.file.endswith("indoor.csv") and e.column == "t_air" and e.row == 7
     assert os.path.basename(e.file) in str(e)
+
+
+# ------------------------------------------------------------ found by a second user round
+def test_every_exported_context_of_every_edition_validates(mirror, tmp_path, capsys):
+    for cid in ("agc1/AiCU/d001/impute", "agc3-exp1/CVA/d001/impute",
+                "agc4/Trigger/d001/impute"):
+        d = tmp_path / cid.replace("/", "_")
+        assert main(["export-context", "--source", str(mirror), cid, str(d)]) == 0
+        capsys.readouterr()
+        accepted(d, capsys)
+
+
+def test_old_mac_line_endings_are_read(folder, capsys):
+    for name in ("indoor", "actions", "weather"):
+        p = folder / f"{name}.csv"
+        p.write_bytes(p.read_bytes().replace(b"\r\n", b"\n").replace(b"\n", b"\r"))
+    accepted(folder, capsys)
+
+
+def test_files_that_are_not_utf8_csv_are_named_for_what_they_are(folder, capsys, tmp_path):
+    p = folder / "indoor.csv"
+    text = p.read_text()
+    p.write_bytes(text.encode("utf-16"))
+    refused(folder, capsys, "indoor.csv", "UTF-16")
+    p.write_text(text.replace(",", ";").replace(".", ","))
+    refused(folder, capsys, "indoor.csv", "semicolons")
+    p.unlink()
+    p.symlink_to(p)
+    refused(folder, capsys, "indoor.csv", "leads nowhere")
+    f = tmp_path / "afile"
+    f.write_text("x")
+    refused(f, capsys, "is a file, not a context directory")
+
+
+@pytest.mark.parametrize("value,named", [(5, "list of action names"),
+                                         ("co2_dos", "list of action names"),
+                                         (["co2_dosing"], "did you mean 'co2_dos'")])
+def test_unlogged_actions_must_be_a_list_of_known_names(folder, capsys, value, named):
+    _meta(folder, unlogged_actions=value)
+    refused(folder, capsys, "context.json", "unlogged_actions", named)
+
+
+def test_an_id_that_is_not_a_text_is_refused(folder, capsys):
+    _meta(folder, id={"a": 1})
+    refused(folder, capsys, "context.json", "'id'")
+
+
+def test_blank_and_text_columns_are_named_not_dropped(folder, exported, capsys):
+    text = (folder / "actions.csv").read_text().splitlines()
+    text[0] = text[0].replace("vent_wind", "")
+    (folder / "actions.csv").write_text("\n".join(text) + "\n")
+    refused(folder, capsys, "actions.csv", "no column name")
+    shutil.copy(exported / "actions.csv", folder / "actions.csv")
+    f = _frame(folder, "indoor").assign(comment="ok")
+    _save(folder, "indoor", f)
+    refused(folder, capsys, "indoor.csv", "unknown column", "'comment'")
+
+
+def test_weather_must_reach_into_the_last_indoor_hour(folder, capsys):
+    _save(folder, "weather", _frame(folder, "weather").iloc[:-12])
+    refused(folder, capsys, "weather.csv", "must start by", "too short")
+
+
+def test_a_missing_indoor_hour_is_named_in_indoor_csv(folder, capsys):
+    _save(folder, "indoor", _frame(folder, "indoor").drop(index=20))
+    err = refused(folder, capsys, "indoor.csv", "2 h between")
+    assert "shift" not in err
+
+
+def test_line_numbers_count_the_rows_a_repair_dropped(folder, capsys):
+    f = _frame(folder, "indoor")
+    f = pd.concat([f.iloc[:1], f]).reset_index(drop=True)  # an exact duplicate of line 2
+    f.loc[40, "t_air"] = 99.0  # file line 42
+    _save(folder, "indoor", f)
+    err = refused(folder, capsys, "indoor.csv", "row 42:")
+    assert "°F" not in err  # one glitch is not a unit
+
+
+def test_rh_as_a_fraction_with_one_row_left_in_percent(folder, capsys):
+    f = _frame(folder, "indoor")
+    f.loc[1:, "rh_air"] = f.loc[1:, "rh_air"] / 100
+    _save(folder, "indoor", f)
+    refused(folder, capsys, "indoor.csv", "rh_air", "median", "fraction")
+
+
+def test_long_wave_radiation_out_of_range_or_flipped(folder, capsys):
+    f = _frame(folder, "weather")
+    _save(folder, "weather", f.assign(pyrgeo=-500.0))
+    refused(folder, capsys, "weather.csv", "pyrgeo", "-250..100")
+    _save(folder, "weather", f.assign(pyrgeo=(-f["pyrgeo"]).clip(upper=90.0)))
+    refused(folder, capsys, "weather.csv", "pyrgeo", "sign")
+
+
+def test_a_radiation_offset_on_one_day_only_is_refused(folder, capsys):
+    f = _frame(folder, "weather")
+    day2 = pd.to_datetime(f["time"], utc=True).dt.tz_convert("Europe/Amsterdam").dt.day == 17
+    f.loc[day2, "radiation"] = f.loc[day2, "radiation"] + 40
+    _save(folder, "weather", f)
+    refused(folder, capsys, "weather.csv", "radiation", "without night")
+
+
+def test_ctrl_c_inside_the_solver_interrupts_the_diagnosis(exported, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "diag"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    p = subprocess.Popen([sys.executable, "-m", "glaudit", "diagnose", "--data", str(exported),
+                          "--effects", "leakage,vent_discharge", "--n-jobs", "1", "--out",
+                          str(out)], stderr=subprocess.PIPE, text=True, env=env)
+    time.sleep(6)  # well into the replays
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err[-2000:]
+    assert "glaudit: interrupted" in err
+    assert not out.exists() and sorted(x.name for x in tmp_path.iterdir()) == []

@@ -216,3 +216,60 @@ def test_refusals_leave_no_cache_entry_build_folder_or_scratch(tmp_path, monkeyp
                 "unknown notebook")
     assert build.exists() == existed
     assert set(Path(tempfile.gettempdir()).glob("glaudit-check-*")) == scratch_before
+
+
+# ------------------------------------------------------------ found by a second user round
+def test_the_repository_takes_no_output_but_build_and_the_report(mirror, tmp_path, capsys,
+                                                                monkeypatch):
+    docs = tree_digest(paths.ROOT / "docs")
+    for target in (paths.ROOT / "docs", paths.ROOT / "new_untracked_folder"):
+        assert main(["export-context", "--source", str(mirror), CID, str(target),
+                     "--force"]) == 2
+        assert "repository" in capsys.readouterr().err
+    assert tree_digest(paths.ROOT / "docs") == docs
+    assert not (paths.ROOT / "new_untracked_folder").exists()
+    mine = tmp_path / "mine"
+    assert main(["export-context", "--source", str(mirror), CID, str(mine)]) == 0
+    monkeypatch.chdir(mine)
+    assert main(["export-context", "--source", str(mirror), CID, ".", "--force"]) == 2
+    assert "current folder" in capsys.readouterr().err
+    assert (mine / "weather.csv").is_file()
+
+
+def test_unwritable_places_and_cache_variables_are_user_errors(mirror, tmp_path, monkeypatch,
+                                                               capsys):
+    _user_error(["export-context", "--source", str(mirror), CID, "/proc/glaudit_out"], capsys,
+                "cannot write output")
+    monkeypatch.setenv("GLAUDIT_CACHE", "/proc/glaudit_cache")
+    monkeypatch.delenv("GLAUDIT_AGC_MIRROR", raising=False)
+    _user_error(["contexts"], capsys, "download cache")
+    monkeypatch.setenv("GLAUDIT_CACHE", str(tmp_path / "cache"))
+    f = tmp_path / "runsfile"
+    f.write_text("x")
+    monkeypatch.setenv("GLAUDIT_RUNS", str(f))
+    _user_error(["export-context", "--source", str(mirror), CID, str(tmp_path / "o")], capsys,
+                "GLAUDIT_RUNS")
+    assert not (tmp_path / "o").exists()
+
+
+def test_claims_refuse_tables_they_cannot_read(tmp_path, capsys):
+    import shutil
+
+    _user_error(["claims", "--notebook", ""], capsys, "no claims registered")
+    ctx = tmp_path / "ctx"
+    ctx.mkdir()
+    (ctx / "weather.csv").write_text("time,t_out\n")
+    _user_error(["claims", "--tables", str(ctx)], capsys, "holds none of the")
+    for name, body in (("tab_500k.csv", os.urandom(2000)), ("tab_500k.csv", None),
+                       ("tab_500k.csv", b"")):
+        t = tmp_path / "t"
+        shutil.rmtree(t, ignore_errors=True)
+        shutil.copytree(paths.TABLES, t)
+        if body is None:  # truncated mid-line
+            text = (t / name).read_bytes()
+            (t / name).write_bytes(text[:len(text) // 2 + 3])
+        else:
+            (t / name).write_bytes(body)
+        code = main(["claims", "--tables", str(t)])
+        err = capsys.readouterr().err
+        assert code == 2 and "tab_500k.csv" in err and "internal error" not in err, err

@@ -51,10 +51,19 @@ class Tables:
         self._cache: dict[str, pd.DataFrame] = {}
 
     def get(self, name: str) -> pd.DataFrame | None:
+        """The table ``name`` (``None`` when the folder has none); one that cannot be read
+        whole (not a regular text file, truncated, no data rows) is a
+        :class:`~glaudit.errors.DataError` naming it, never a silent "untestable"."""
         if name not in self._cache:
+            from glaudit.data import csvio
+
             p = self.folder / f"{name}.csv"
-            self._cache[name] = pd.read_csv(p) if p.is_file() else None
+            self._cache[name] = csvio.read_csv_checked(p, numeric=[], max_bytes=MAX_TABLE_BYTES) \
+                if p.exists() or p.is_symlink() else None
         return self._cache[name]
+
+
+MAX_TABLE_BYTES = 64 * 2**20
 
 
 @dataclass(frozen=True)

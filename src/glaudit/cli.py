@@ -197,8 +197,12 @@ def cmd_claims(a) -> int:
     if not any(tables.glob("*.csv")):
         raise ConfigError(f"--tables {tables}: holds no tables (*.csv); run `glaudit reproduce` "
                           "or point at a folder of tables")
+    read = {t for c in claims.REGISTRY.values() for t in c.tables}
+    if not any((tables / f"{t}.csv").exists() for t in read):
+        raise ConfigError(f"--tables {tables}: holds none of the {len(read)} tables the claims "
+                          "read (e.g. tab_500k.csv); point at a folder of glaudit's tables")
     known = sorted({c.notebook for c in claims.REGISTRY.values()})
-    if a.notebook and a.notebook not in known:
+    if a.notebook is not None and a.notebook not in known:
         raise ConfigError(f"--notebook {a.notebook!r}: no claims registered for it; notebooks "
                           f"with claims: {', '.join(known)}")
     t = claims.evaluate(tables, a.notebook)
@@ -461,10 +465,14 @@ def main(argv: list[str] | None = None) -> int:
         a = build_parser().parse_args(argv)
     except SystemExit as exc:  # argparse has printed the usage error (or --help)
         return exc.code if isinstance(exc.code, int) else 2
-    previous = signal.getsignal(signal.SIGTERM)
+    from glaudit import interrupt
+
+    previous = signal.getsignal(signal.SIGTERM), signal.getsignal(signal.SIGINT)
     in_main_thread = threading.current_thread() is threading.main_thread()
     if in_main_thread:
+        interrupt.requested.clear()
         signal.signal(signal.SIGTERM, _terminate)
+        signal.signal(signal.SIGINT, interrupt.handler)
     # what the run cache records as the command (inherited by the notebooks' kernels)
     before = os.environ.get("GLAUDIT_COMMAND")
     os.environ["GLAUDIT_COMMAND"] = shlex.join(["glaudit", *(sys.argv[1:] if argv is None
@@ -473,7 +481,8 @@ def main(argv: list[str] | None = None) -> int:
         return _main(a)
     finally:
         if in_main_thread:
-            signal.signal(signal.SIGTERM, previous)
+            signal.signal(signal.SIGTERM, previous[0])
+            signal.signal(signal.SIGINT, previous[1])
         if before is None:
             os.environ.pop("GLAUDIT_COMMAND", None)
         else:

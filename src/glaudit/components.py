@@ -532,6 +532,7 @@ def read_trace(path) -> pd.DataFrame:
         df = pd.read_csv(io.StringIO(text))
     except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise DataError(path, f"not a readable CSV table ({exc})") from None
+    df.columns = [str(c).strip() for c in df.columns]
     missing = [k for k in TRACE_KEYS if k not in df.columns]
     if missing:
         raise DataError(path, f"missing column(s) {missing}; a trace needs {list(TRACE_KEYS)}")

@@ -24,7 +24,14 @@ def parallel_map(fn: Callable, items: Iterable, *, n_jobs: int | None = None,
         if scheduler:
             from dask.distributed import Client
 
-            with Client(scheduler), parallel_config(backend="dask"):
+            try:
+                client = Client(scheduler, timeout="20s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                from glaudit.errors import ConfigError
+
+                raise ConfigError(f"cannot reach the Dask scheduler {scheduler!r} ({exc}); "
+                                  "check --scheduler or $GLAUDIT_DASK_SCHEDULER") from None
+            with client, parallel_config(backend="dask"):
                 out = Parallel(return_as="list")(delayed(fn)(*it) for it in items)
             bar.update(len(items))
             return out

@@ -60,7 +60,7 @@ import numpy as np
 import pandas as pd
 
 from glaudit import greenlight as GL
-from glaudit import physics
+from glaudit import interrupt, physics
 from glaudit.data.contract import Context
 from glaudit.errors import ConfigError, DataError
 
@@ -398,7 +398,10 @@ def quiet_solver():
     try:
         fd = sys.stderr.fileno()
     except (AttributeError, OSError, ValueError):  # no real stderr (e.g. captured): nothing to do
-        yield
+        try:
+            yield
+        finally:
+            interrupt.check()
         return
     sys.stderr.flush()
     saved = os.dup(fd)
@@ -414,6 +417,7 @@ def quiet_solver():
             if text:
                 logging.getLogger("glaudit.replay").info(
                     "solver messages (%d lines):\n%s", len(text.splitlines()), text)
+            interrupt.check()  # a Ctrl-C the solver consumed (or turned into its own error)
 
 
 def _integrate(inp: _Inputs, method: str):

@@ -143,7 +143,7 @@ def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *
     claims = CL.evaluate(tables_dir)
     exporter = HTMLExporter(template_name="basic", exclude_input_prompt=True,
                             exclude_output_prompt=True)
-    with output_directory(Path(out), force=force) as site:
+    with output_directory(Path(out), force=force, allow=[paths.ROOT / "docs"]) as site:
         (site / "style.css").write_text(_stylesheet())
         (site / "notebooks").mkdir()
         (site / "artifacts").mkdir()

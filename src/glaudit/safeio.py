@@ -6,10 +6,10 @@
   when complete. Every such directory holds a marker file (:data:`MARKER`); ``force`` replaces
   an existing non-empty target only when it carries that marker, i.e. when a glaudit command
   made it. A target that is, holds or lies inside a protected place (:func:`protected_places`:
-  the AGC mirror, the download cache, the run cache, the repository itself, the command's
-  inputs) is refused before anything is written, and so is a target inside a folder the
-  repository tracks. Two commands writing one target at once are kept apart by a lock beside
-  it: the second is refused, naming the holder.
+  the AGC mirror, the download cache, the run cache, the command's inputs, the current
+  folder) is refused before anything is written, and so is a target inside the repository
+  other than under ``build/`` (and ``docs/`` for the report). Two commands writing one target
+  at once are kept apart by a lock beside it: the second is refused, naming the holder.
 * :func:`check_output_file` — the same rules for a single output file.
 """
 from __future__ import annotations
@@ -19,7 +19,6 @@ import fcntl
 import json
 import os
 import shutil
-import subprocess
 import tempfile
 from contextlib import contextmanager
 from datetime import datetime, timezone
@@ -75,12 +74,8 @@ def protected_places(extra=()) -> list[tuple[Path, str]]:
     mirror = os.environ.get(paths.MIRROR_ENV)
     if mirror:
         places.append((mirror, f"the AGC mirror (${paths.MIRROR_ENV})"))
-    for finder, label in ((paths.cache_dir, f"the download cache (${paths.CACHE_ENV})"),
-                          (paths.run_cache_dir, "the run cache")):
-        try:
-            places.append((finder(), label))
-        except ConfigError:
-            pass  # a variable naming a file: the command that reads it says so
+    places.append((paths.cache_dir(), f"the download cache (${paths.CACHE_ENV})"))
+    places.append((paths.run_cache_dir(), f"the run cache (${paths.RUNS_ENV})"))
     for item in extra:
         if item is None:
             continue
@@ -93,40 +88,26 @@ def _inside(child: Path, parent: Path) -> bool:
     return child == parent or parent in child.parents
 
 
-def _tracked(folder: Path) -> bool:
-    """Whether the repository tracks files in ``folder`` (git, when the checkout has it)."""
-    try:
-        out = subprocess.run(["git", "ls-files", "-z", "--", str(folder)], cwd=paths.ROOT,
-                             capture_output=True, timeout=20, check=True).stdout
-    except (OSError, subprocess.SubprocessError):
-        return folder.relative_to(paths.ROOT).parts[0] in (
-            "src", "notebooks", "tests", "tables", "figures", "data", "benchmarks", "tools",
-            "docs", "runs", ".git", ".ci")
-    return bool(out)
-
-
-def _repository_problem(target: Path) -> str | None:
+def _repository_problem(target: Path, allow=()) -> str | None:
     root = paths.ROOT.resolve()
     if _inside(root, target):
         return f"is or holds the glaudit repository {root}"
-    if not _inside(target, root):
+    if not _inside(target, root) or _inside(target, root / "build") or \
+            any(_inside(target, _resolved(a)) for a in allow):
         return None
-    if ".git" in target.relative_to(root).parts:
-        return "lies inside the repository's .git folder"
-    folder = target
-    while folder != root:
-        if folder.is_dir() and _tracked(folder) and not (folder / MARKER).is_file():
-            return (f"lies inside {folder}, a folder the repository tracks (only folders that a "
-                    "glaudit command made may be written there)")
-        folder = folder.parent
-    return None
+    return (f"lies inside the glaudit repository {root}, which holds only its own files; "
+            "write outputs outside it (or under build/)")
 
 
-def check_target(target: str | Path, *, protect=()) -> Path:
+def check_target(target: str | Path, *, protect=(), allow=()) -> Path:
     """Refuse (:class:`ConfigError`, before anything is written) an output ``target`` that is,
-    holds or lies inside a protected place (:func:`protected_places` with ``protect``) or a
-    folder the repository tracks. Returns the target resolved."""
+    holds or lies inside a protected place (:func:`protected_places` with ``protect``), that
+    is or holds the current folder, or that lies inside the repository other than under
+    ``build/`` or a folder in ``allow``. Returns the target resolved."""
     resolved = _resolved(target)
+    if _inside(Path.cwd().resolve(), resolved):
+        raise ConfigError(f"output {target} is or holds the current folder; run the command "
+                          "from elsewhere or choose another output")
     for place, label in protected_places(protect):
         if resolved == place:
             raise ConfigError(f"output {target} is {label}; glaudit never writes there; choose "
@@ -137,7 +118,7 @@ def check_target(target: str | Path, *, protect=()) -> Path:
         if _inside(resolved, place):
             raise ConfigError(f"output {target} lies inside {label} ({place}); glaudit never "
                               "writes there; choose another output")
-    problem = _repository_problem(resolved)
+    problem = _repository_problem(resolved, allow)
     if problem:
         raise ConfigError(f"output {target} {problem}; choose another output")
     return resolved
@@ -198,7 +179,10 @@ def _lock(target: Path):
     release); a second holder is refused, naming the first."""
     lock = target.parent / f".{target.name}.lock"
     while True:
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise ConfigError(f"cannot write output {target}: {exc.strerror or exc}") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:
@@ -227,22 +211,25 @@ def _lock(target: Path):
 
 
 def check_output_directory(target: str | Path, *, force: bool = False, inputs=(),
-                           protect=()) -> None:
+                           protect=(), allow=()) -> None:
     """Every refusal of :func:`output_directory`, for a command to call before its work (so a
     bad ``--out`` is refused at once, with nothing read or written)."""
-    check_target(target, protect=[*((p, f"the input {p}") for p in inputs), *protect])
+    check_target(target, protect=[*((p, f"the input {p}") for p in inputs), *protect],
+                 allow=allow)
     _check_replaceable(Path(target), force)
 
 
 @contextmanager
-def output_directory(target: str | Path, *, force: bool = False, inputs=(), protect=()):
+def output_directory(target: str | Path, *, force: bool = False, inputs=(), protect=(),
+                     allow=()):
     """Yield a fresh temporary directory (holding :data:`MARKER`); on success it becomes
     ``target``. An existing non-empty ``target`` is replaced only with ``force`` and only when
     a glaudit command made it. ``inputs`` (read by the command) and ``protect`` (e.g. its
-    ``--source``) join :func:`protected_places`. Every refusal comes before anything is
+    ``--source``) join :func:`protected_places`; ``allow`` names repository folders the
+    command may write (the report's ``docs/``). Every refusal comes before anything is
     written; on any error or interrupt nothing is left behind."""
     target = Path(target)
-    check_output_directory(target, force=force, inputs=inputs, protect=protect)
+    check_output_directory(target, force=force, inputs=inputs, protect=protect, allow=allow)
     parent = target.parent
     created = [d for d in (parent, *parent.parents) if not d.exists()]  # removed on failure
     try:

@@ -393,10 +393,22 @@ def _check_iso(raw: pd.Series, path: Path, column: str = "time") -> None:
                         value=None if pd.isna(raw.iloc[i]) else raw.iloc[i])
 
 
+def _check_columns(path: Path) -> None:
+    """The raw header names only columns the contract knows (no blank or unnamed one)."""
+    text = csvio.read_text(path, max_bytes=MAX_FILE_BYTES)
+    csvio.check_separator(text, path)
+    names = csvio.raw_header(text)
+    for k, name in enumerate(names, start=1):
+        if not name:
+            raise DataError(path, f"field {k} of the header has no column name; name it or "
+                                  "drop the column")
+    csvio.unknown_columns([c for c in names if c != "time"], COLUMNS[path.name], path)
+
+
 def _read_contract_csv(path: Path, required: tuple[str, ...]) -> pd.DataFrame:
+    _check_columns(path)
     df = csvio.read_csv_checked(path, required=("time", *required), text_columns=["time", "valid"],
                                 numeric=None, max_bytes=MAX_FILE_BYTES)
-    csvio.unknown_columns([c for c in df.columns if c != "time"], COLUMNS[path.name], path)
     bool_cols = [c for c in df.columns if c == "valid"]
     _check_iso(df["time"], path)
     t = csvio.text_to_time(df["time"], path, "time")
@@ -439,6 +451,26 @@ def read_context_json(path: Path) -> dict:
     return meta
 
 
+#: How far the weather may start after the first indoor hour, and how far into the last
+#: indoor hour it must reach (the AGC logs: weather starts up to 15 min late and reaches at
+#: least 45 min into the last hour).
+WEATHER_LATE_START = pd.Timedelta("15min")
+WEATHER_MIN_LAST_HOUR = pd.Timedelta("45min")
+
+
+def _check_meta(meta: dict, path: Path) -> None:
+    """``id`` a text and ``unlogged_actions`` a list of action names, where given."""
+    if "id" in meta and not isinstance(meta["id"], str):
+        raise DataError(path, "id must be a text", column="id", value=meta["id"])
+    unlogged = meta.get("unlogged_actions")
+    if unlogged is None:
+        return
+    if not isinstance(unlogged, list) or not all(isinstance(x, str) for x in unlogged):
+        raise DataError(path, "unlogged_actions must be a list of action names, e.g. "
+                        '["co2_dos", "t_heat_sp"]', column="unlogged_actions", value=unlogged)
+    csvio.unknown_columns(unlogged, ACTIONS, path)
+
+
 def read_context_dir(directory: str | Path) -> Context:
     """Read a user's context directory (the contract format) with full validation.
 
@@ -449,9 +481,10 @@ def read_context_dir(directory: str | Path) -> Context:
     """
     d = Path(directory)
     if not d.is_dir():
-        raise DataError(d, "context directory does not exist")
+        raise DataError(d, "is a file, not a context directory" if d.exists() else
+                        "context directory does not exist")
     for name in CONTEXT_FILES:
-        if not (d / name).exists():
+        if not (d / name).exists() and not (d / name).is_symlink():
             raise DataError(d / name, f"missing: a context directory needs {list(CONTEXT_FILES)}")
     meta = read_context_json(d / "context.json")
     crop = meta.get("crop")
@@ -460,11 +493,16 @@ def read_context_dir(directory: str | Path) -> Context:
     if not isinstance(crop, str):
         raise DataError(d / "context.json", "crop must be a name (a string)", column="crop",
                         value=crop)
+    _check_meta(meta, d / "context.json")
+    from glaudit.data.validate import check_rows
+
     weather = _read_contract_csv(d / "weather.csv", REQUIRED_WEATHER)
     actions = _read_contract_csv(d / "actions.csv", ())
     indoor = _read_contract_csv(d / "indoor.csv", tuple(TARGETS))
     if len(actions.columns) < 2:
         raise DataError(d / "actions.csv", "has no action columns besides time")
+    for kind, frame in (("weather", weather), ("indoor", indoor), ("actions", actions)):
+        check_rows(frame, kind, d / f"{kind}.csv")  # a missing row is named as such first
     a, i = actions["time"], indoor["time"]
     if len(a) != len(i) or not (a.to_numpy() == i.to_numpy()).all():
         n = min(len(a), len(i))
@@ -474,12 +512,13 @@ def read_context_dir(directory: str | Path) -> Context:
         raise DataError(d / "actions.csv", f"timestamps do not match indoor.csv from row "
                                            f"{k + 2} on (shift {shift}); the two must share rows",
                         column="time")
-    if weather["time"].iloc[0] > i.iloc[0] or weather["time"].iloc[-1] < i.iloc[-1] - (
-            i.diff().median() if len(i) > 1 else pd.Timedelta(0)):
-        raise DataError(d / "weather.csv", f"covers {weather['time'].iloc[0]} .. "
-                                           f"{weather['time'].iloc[-1]} but indoor.csv spans "
-                                           f"{i.iloc[0]} .. {i.iloc[-1]} (shifted or too short)",
-                        column="time")
+    w0, w1 = weather["time"].iloc[0], weather["time"].iloc[-1]
+    if w0 > i.iloc[0] + WEATHER_LATE_START or w1 < i.iloc[-1] + WEATHER_MIN_LAST_HOUR:
+        raise DataError(d / "weather.csv", f"covers {w0} .. {w1} but indoor.csv spans "
+                                           f"{i.iloc[0]} .. {i.iloc[-1]}: weather must start by "
+                                           f"{i.iloc[0] + WEATHER_LATE_START} and reach "
+                                           f"{i.iloc[-1] + WEATHER_MIN_LAST_HOUR} (shifted or "
+                                           "too short)", column="time")
     meta.setdefault("id", f"dir/{d.name}")
     meta.setdefault("split_time", str(i.iloc[0] + (i.iloc[-1] - i.iloc[0]) / 2))
     meta["repairs"] = {n: f.attrs.get("repairs", {}) for n, f in

@@ -37,6 +37,9 @@ def read_text(path: Path, *, max_bytes: int | None = None) -> str:
     it is read), an empty one, and one that is not text (a NUL byte, or not UTF-8)."""
     path = Path(path)
     if not path.exists():
+        if path.is_symlink():
+            raise DataError(path, "is a link that leads nowhere (its target is missing, or it "
+                                  "points to itself)")
         raise MissingFileError(path, "file not found")
     if not path.is_file():
         raise DataError(path, "is not a regular file (a folder, device or pipe); give the "
@@ -52,13 +55,18 @@ def read_text(path: Path, *, max_bytes: int | None = None) -> str:
                               "kind may be; is it the right file?")
     if not data.strip():
         raise DataError(path, "file is empty")
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise DataError(path, "is UTF-16 text; save it as UTF-8")
     nul = data.find(b"\x00")
     if nul >= 0:
         raise DataError(path, f"is not a text file (a NUL byte at byte {nul})")
     try:
-        return data.decode("utf-8-sig")
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise DataError(path, f"not UTF-8/ASCII text at byte {exc.start}") from exc
+    if "\r" in text and "\n" not in text:  # old Mac line endings: bare CR
+        text = text.replace("\r", "\n")
+    return text
 
 
 def raw_header(text: str, sep: str = ",") -> list[str]:
@@ -66,6 +74,15 @@ def raw_header(text: str, sep: str = ",") -> list[str]:
     renames a duplicate."""
     first = next(csv.reader(io.StringIO(text.split("\n", 1)[0]), delimiter=sep), [])
     return [c.strip() for c in first]
+
+
+def check_separator(text: str, path: Path, sep: str = ",") -> None:
+    """Refuse a comma file whose header is separated by semicolons (a European spreadsheet's
+    CSV, with decimal commas)."""
+    first = text.split("\n", 1)[0]
+    if sep == "," and sep not in first and ";" in first:
+        raise DataError(path, "fields are separated by semicolons; write commas between fields "
+                              "and decimal points (not commas) in numbers")
 
 
 def check_header(text: str, path: Path, sep: str = ",") -> list[str]:
@@ -118,6 +135,7 @@ def read_csv_checked(path: str | Path, *, required: Iterable[str] = (),
     """
     path = Path(path)
     text = read_text(path, max_bytes=max_bytes)
+    check_separator(text, path, sep)
     check_header(text, path, sep)
     if check_fields:
         _check_field_counts(text, path, sep)
@@ -261,7 +279,7 @@ def finish_time_index(df: pd.DataFrame, time: pd.Series, path: Path, *, column: 
         time = snapped
     df.insert(0, "time", time.to_numpy())
     df["time"] = time.to_numpy()
-    lines = pd.Series(np.arange(len(df)) + 2, index=df.index)
+    lines = pd.Series(np.asarray(df.attrs.get("lines", np.arange(len(df)) + 2)), index=df.index)
     t = df["time"]
     back = t.diff() < pd.Timedelta(0)
     if back.any():
@@ -278,17 +296,25 @@ def finish_time_index(df: pd.DataFrame, time: pd.Series, path: Path, *, column: 
             raise DataError(path, f"duplicated timestamp {t.iloc[i]} with different values",
                             column=column, row=int(lines.iloc[i]))
         repairs["exact_duplicate_rows_dropped"] = int(exact.sum())
-        df = df.loc[~exact]
+        df, lines = df.loc[~exact], lines.loc[~exact]
     values = df.drop(columns="time")
     if drop_all_nan and values.shape[1]:
         empty = values.isna().all(axis=1)
         if empty.any():
             repairs["all_nan_rows_dropped"] = int(empty.sum())
-            df = df.loc[~empty]
+            df, lines = df.loc[~empty], lines.loc[~empty]
     df = df.reset_index(drop=True)
     df.attrs["source"] = source
     df.attrs["repairs"] = repairs
+    df.attrs["lines"] = lines.to_numpy()
     return df
+
+
+def line_of(df: pd.DataFrame, i: int) -> int:
+    """The file line of row ``i`` of a frame read here (the header is line 1), counting rows a
+    repair dropped."""
+    lines = df.attrs.get("lines")
+    return int(lines[i]) if lines is not None and i < len(lines) else i + 2
 
 
 def screen_range(df: pd.DataFrame, limits: Mapping[str, tuple[float, float]]) -> pd.DataFrame:

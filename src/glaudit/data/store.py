@@ -119,7 +119,13 @@ def open_store(source: str | Path | None = None, *, cache: str | Path | None = N
     from glaudit.paths import cache_dir
 
     root = Path(cache) if cache else cache_dir()
-    root.mkdir(parents=True, exist_ok=True)
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        from glaudit.errors import ConfigError
+
+        raise ConfigError(f"cannot use {root} as the download cache ($GLAUDIT_CACHE or "
+                          f"--cache): {exc.strerror or exc}") from None
     return DataStore(root, "cache", base_url=base_url)
 
 

@@ -83,8 +83,12 @@ def _merge(left: pd.DataFrame, right: pd.DataFrame, cols: list[str]) -> pd.DataF
 def team_data(store: DataStore, source: str, team: str) -> TeamData:
     """Indoor, weather and daily resources of one team, ready for summaries and replay."""
     if team not in source_teams(store, source):
+        present = source_teams(store, source)
+        hint = "" if present else (
+            " (no AGC files there: run `glaudit fetch`, or point $GLAUDIT_AGC_MIRROR or "
+            "--source at a local mirror)")
         raise ConfigError(f"team {team!r} has no indoor climate in {source} at {store.root}; "
-                          f"present: {source_teams(store, source)}")
+                          f"present: {present}{hint}")
     crop = SOURCES[source]["crop"]
     notes: list[str] = []
     resources = None

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from glaudit.data.csvio import line_of
 from glaudit.errors import DataError
 
 #: Plausible ranges (inclusive) per column, in the contract's units.
@@ -34,7 +35,7 @@ RANGES = {
                "co2_air": (0.0, 5000.0, "ppm")},
     "weather": {"radiation": (-5.0, 1500.0, "W m-2"), "t_out": (-50.0, 50.0, "°C"),
                 "rh_out": (0.0, 100.0, "%"), "wind_speed": (0.0, 60.0, "m s-1"),
-                "pyrgeo": (-500.0, 200.0, "W m-2"), "co2_out": (0.0, 5000.0, "ppm")},
+                "pyrgeo": (-250.0, 100.0, "W m-2"), "co2_out": (0.0, 5000.0, "ppm")},
     "actions": {"vent_lee": (0.0, 100.0, "% open"), "vent_wind": (0.0, 100.0, "% open"),
                 "scr_energy": (0.0, 100.0, "% closed"),
                 "scr_blackout": (0.0, 100.0, "% closed"), "lamp": (0.0, 100.0, "% on"),
@@ -82,7 +83,7 @@ def _hint(column: str, values: np.ndarray) -> str:
                 "percent (multiply by 100)")
     if column in TEMPERATURE and v.min() > 200:
         return " — this looks like kelvin; the contract wants °C (subtract 273.15)"
-    if column in TEMPERATURE and v.min() > -5 and 50 < v.max() < 140:
+    if column in TEMPERATURE and v.min() > -5 and v.max() < 140 and np.mean(v > 50) >= 0.05:
         return " — this looks like °F; the contract wants °C ((°F − 32) / 1.8)"
     if column == "co2_dos" and v.max() > 0.1:
         return (" — this looks like kg ha-1 h-1 or g m-2 h-1; the contract wants kg m-2 h-1 "
@@ -99,19 +100,19 @@ def check_frame(df: pd.DataFrame, kind: str, path: str | Path) -> None:
         inf = np.isinf(v)
         if inf.any():
             i = int(np.flatnonzero(inf)[0])
-            raise DataError(path, "value is not finite", column=col, row=i + 2,
+            raise DataError(path, "value is not finite", column=col, row=line_of(df, i),
                             value=float(v[i]))
         bad = np.isfinite(v) & ((v < lo) | (v > hi))
         hint = _hint(col, v)
         if hint and col in ("rh_air", "rh_out") and np.nanmax(v) > 0:  # RH of 0..1 % is not air
             i = int(np.flatnonzero(np.isfinite(v))[0])
-            raise DataError(path, f"implausible units{hint}", column=col, row=i + 2,
+            raise DataError(path, f"implausible units{hint}", column=col, row=line_of(df, i),
                             value=float(v[i]))
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise DataError(path, f"{int(bad.sum())} value(s) outside the plausible range "
                                   f"{lo:g}..{hi:g} {unit}, first{hint}", column=col,
-                            row=i + 2, value=float(v[i]))
+                            row=line_of(df, i), value=float(v[i]))
 
 
 def check_rows(df: pd.DataFrame, kind: str, path: str | Path) -> None:
@@ -129,11 +130,11 @@ def check_rows(df: pd.DataFrame, kind: str, path: str | Path) -> None:
         what = (f"rows are {_span(usual)} apart" if usual != step else
                 f"a step of {_span(steps[i])} between {t[i]} and {t[i + 1]}")
         raise DataError(path, f"{what}, but {kind} rows must be exactly {_span(step)} apart "
-                              f"({len(off)} step(s) differ; the first is between line {i + 2} "
-                              f"and line {i + 3}); "
+                              f"({len(off)} step(s) differ; the first is between line "
+                              f"{line_of(df, i)} and line {line_of(df, i + 1)}); "
                         + ("resample to a 5-minute grid" if kind == "weather" else
                            "give hourly means, one row per hour, a missing hour as an empty row"),
-                        column="time", row=i + 3)
+                        column="time", row=line_of(df, i + 1))
 
 
 def _span(td: pd.Timedelta) -> str:
@@ -169,7 +170,7 @@ def check_filled(ctx, directory: Path) -> None:
                 t0 = ctx.weather["time"].iloc[start]
                 raise DataError(directory / "weather.csv", f"{_span(n * step)} missing in a row "
                                 f"from {t0} (at most {_span(MAX_WEATHER_HOLE)} is interpolated)",
-                                column=c, row=start + 2)
+                                column=c, row=line_of(ctx.weather, start))
 
 
 def check_signatures(ctx, directory: Path) -> None:
@@ -181,20 +182,26 @@ def check_signatures(ctx, directory: Path) -> None:
             cols = [c for c in group if c in frame and frame[c].notna().any()]
             if not cols:
                 continue
-            top = max(float(frame[c].max()) for c in cols)
+            # RH is never low for long: its median decides (one row left in % cannot hide
+            # the rest); a group of actuators, its largest value
+            alone = group[0].startswith("rh_")
+            top = float(frame[cols[0]].median()) if alone else \
+                max(float(frame[c].max()) for c in cols)
             if 0 < top <= 1:
                 c = max(cols, key=lambda c: float(frame[c].max()))
                 i = int(np.nanargmax(frame[c].to_numpy(float)))
-                raise DataError(path, "implausible units — the largest value over the window is "
+                what = "median" if alone else "largest value"
+                raise DataError(path, f"implausible units — the {what} over the window is "
                                 f"{top:g}: this looks like a 0..1 fraction; the contract wants "
                                 f"percent (multiply {' and '.join(cols)} by 100)", column=c,
-                                row=i + 2, value=top)
+                                row=line_of(frame, i), value=top)
         for c in ("co2_air", "co2_out", "co2_sp"):
             if c in frame and frame[c].notna().any() and frame[c].median() < MIN_CO2_MEDIAN:
                 i = int(frame[c].notna().to_numpy().argmax())
                 raise DataError(path, f"implausible units — the median is {frame[c].median():g}, "
                                 "below any air's CO2 in ppm: this looks like percent by volume "
-                                "(multiply by 10000) or a fraction (by 1e6)", column=c, row=i + 2,
+                                "(multiply by 10000) or a fraction (by 1e6)", column=c,
+                                row=line_of(frame, i),
                                 value=float(frame[c].iloc[i]))
     w = ctx.weather
     span = w["time"].iloc[-1] - w["time"].iloc[0]
@@ -204,13 +211,24 @@ def check_signatures(ctx, directory: Path) -> None:
                         f"window is {peak:g} W m-2, darker than any daylight noon: this looks like "
                         "J cm-2 per step (W m-2 = J cm-2 × 10000 / step in s) or a sensor that "
                         "logged nothing", column="radiation",
-                        row=int(np.nanargmax(w["radiation"].to_numpy(float))) + 2, value=peak)
-    darkest = float(w["radiation"].min())
-    if span >= pd.Timedelta("24h") and darkest > MAX_NIGHT_RADIATION:
-        raise DataError(directory / "weather.csv", f"the darkest radiation of a {_span(span)} "
-                        f"window is {darkest:g} W m-2: a window without night; is it global "
-                        "radiation in W m-2, with no offset added?", column="radiation",
-                        row=int(np.nanargmin(w["radiation"].to_numpy(float))) + 2, value=darkest)
+                        row=line_of(w, int(np.nanargmax(w["radiation"].to_numpy(float)))),
+                        value=peak)
+    rad = w.set_index("time")["radiation"]
+    for day, values in rad.groupby(rad.index.normalize()):
+        if values.notna().sum() * ROW_STEP["weather"] < pd.Timedelta("20h"):
+            continue  # a day only partly in the window, or with long holes: no night to expect
+        darkest = float(values.min())
+        if darkest > MAX_NIGHT_RADIATION:
+            i = int(np.flatnonzero((w["time"] == values.idxmin()).to_numpy())[0])
+            raise DataError(directory / "weather.csv", f"the darkest radiation of "
+                            f"{day.date()} is {darkest:g} W m-2: a day without night; is it "
+                            "global radiation in W m-2, with no offset added?",
+                            column="radiation", row=line_of(w, i), value=darkest)
+    if "pyrgeo" in w and w["pyrgeo"].notna().any() and w["pyrgeo"].median() > 10:
+        raise DataError(directory / "weather.csv", f"net long-wave radiation has a median of "
+                        f"{w['pyrgeo'].median():g} W m-2: outdoors the sky takes more long-wave "
+                        "than it gives (the net is negative); is the sign flipped?",
+                        column="pyrgeo", value=float(w["pyrgeo"].median()))
     hourly = w.set_index("time")[["radiation", "t_out"]].resample("1h").mean()
     joined = ctx.indoor.set_index("time")[["t_air"]].join(hourly, how="inner")
     dark = joined[joined["radiation"] < 5].dropna()
