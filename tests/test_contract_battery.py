@@ -509,3 +509,14 @@ def test_ctrl_c_inside_the_solver_interrupts_the_diagnosis(exported, tmp_path):
     assert p.returncode == 130, err[-2000:]
     assert "glaudit: interrupted" in err
     assert not out.exists() and sorted(x.name for x in tmp_path.iterdir()) == []
+
+
+def test_harmless_forms_are_read(folder, capsys):
+    """ISO 8601's lower-case t, a trailing comma on every line, a null id."""
+    for name in ("weather", "actions", "indoor"):
+        p = folder / f"{name}.csv"
+        lines = p.read_text().replace("T", "t").splitlines()
+        p.write_text("\n".join(x + "," for x in lines) + "\n")
+    _meta(folder, id=None)
+    accepted(folder, capsys)
+    assert contract.read_context_dir(folder).id.startswith("dir/")

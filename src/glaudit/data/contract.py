@@ -376,7 +376,7 @@ COLUMNS = {"weather.csv": tuple(WEATHER), "actions.csv": (*ACTIONS, "valid"),
 #: The largest contract file read (a season of 5-minute weather is about 10 MiB).
 MAX_FILE_BYTES = 64 * 2**20
 #: ISO 8601 date and clock time, optionally with seconds, fraction and a UTC offset.
-ISO_TIME = r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}(:\d{2}([.,]\d+)?)?\s*([Zz]|[+-]\d{2}(:?\d{2})?)?$"
+ISO_TIME = r"^\d{4}-\d{2}-\d{2}[Tt ]\d{2}:\d{2}(:\d{2}([.,]\d+)?)?\s*([Zz]|[+-]\d{2}(:?\d{2})?)?$"
 
 
 def _check_iso(raw: pd.Series, path: Path, column: str = "time") -> None:
@@ -399,10 +399,20 @@ def _check_columns(path: Path) -> None:
     csvio.check_separator(text, path)
     names = csvio.raw_header(text)
     for k, name in enumerate(names, start=1):
-        if not name:
+        if not name and not (k == len(names) and _last_field_empty(text)):
             raise DataError(path, f"field {k} of the header has no column name; name it or "
                                   "drop the column")
+    names = [n for n in names if n]
     csvio.unknown_columns([c for c in names if c != "time"], COLUMNS[path.name], path)
+
+
+def _last_field_empty(text: str) -> bool:
+    """Whether every line's last field is empty: a trailing separator on every line, as some
+    spreadsheets write (harmless: that column holds nothing)."""
+    import csv
+    import io
+
+    return all(not row or not row[-1].strip() for row in csv.reader(io.StringIO(text)))
 
 
 def _read_contract_csv(path: Path, required: tuple[str, ...]) -> pd.DataFrame:
@@ -460,7 +470,9 @@ WEATHER_MIN_LAST_HOUR = pd.Timedelta("45min")
 
 def _check_meta(meta: dict, path: Path) -> None:
     """``id`` a text and ``unlogged_actions`` a list of action names, where given."""
-    if "id" in meta and not isinstance(meta["id"], str):
+    if meta.get("id") is None:
+        meta.pop("id", None)  # null: the default id
+    elif not isinstance(meta["id"], str):
         raise DataError(path, "id must be a text", column="id", value=meta["id"])
     unlogged = meta.get("unlogged_actions")
     if unlogged is None:
@@ -468,7 +480,12 @@ def _check_meta(meta: dict, path: Path) -> None:
     if not isinstance(unlogged, list) or not all(isinstance(x, str) for x in unlogged):
         raise DataError(path, "unlogged_actions must be a list of action names, e.g. "
                         '["co2_dos", "t_heat_sp"]', column="unlogged_actions", value=unlogged)
-    csvio.unknown_columns(unlogged, ACTIONS, path)
+    try:
+        csvio.unknown_columns(unlogged, ACTIONS, path)
+    except DataError as exc:
+        raise DataError(path, f"unlogged_actions names {exc.column!r}, which is not an action "
+                        f"column{exc.problem.removeprefix('unknown column')}",
+                        column="unlogged_actions") from None
 
 
 def read_context_dir(directory: str | Path) -> Context:

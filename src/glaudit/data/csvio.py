@@ -225,6 +225,7 @@ def text_to_time(values: pd.Series, path: Path, column: str, *, fmt: str | None 
     ``±hh``) are converted; naive ones are localized to ``tz`` (``"UTC"`` for naive UTC
     files)."""
     s = values.astype("string").str.strip()
+    s = s.str.replace(r"^(\d{4}-\d{2}-\d{2})t", r"\1T", regex=True)  # ISO's lower-case t
     normalised = s.map(_offset_form, na_action="ignore")
     has_offset = normalised.notna() & s.notna()
     s = s.where(~has_offset, normalised.astype("string"))
