@@ -273,3 +273,26 @@ def test_claims_refuse_tables_they_cannot_read(tmp_path, capsys):
         code = main(["claims", "--tables", str(t)])
         err = capsys.readouterr().err
         assert code == 2 and "tab_500k.csv" in err and "internal error" not in err, err
+
+
+def test_a_cache_that_cannot_be_written_is_named(mirror, tmp_path, monkeypatch, capsys, caplog):
+    monkeypatch.setenv("GLAUDIT_CACHE", "/proc/glaudit_cache")
+    assert main(["contexts", "--source", str(mirror), "--sources", "agc4"]) == 0  # uncached
+    assert "answering without the cache" in caplog.text
+    capsys.readouterr()
+    data = tmp_path / "logs"
+    monkeypatch.setenv("GLAUDIT_CACHE", str(tmp_path / "cache"))
+    assert main(["export-context", "--source", str(mirror), CID, str(data)]) == 0
+    monkeypatch.setenv("GLAUDIT_CACHE", "/proc/glaudit_cache")
+    from glaudit import integrate, replay
+
+    def forget():  # the built integrators hold the compiled library: build anew
+        for f in (integrate.cvodes, replay._window_function, replay._batch_function,
+                  replay._step_function):
+            f.cache_clear()
+    forget()
+    _user_error(["diagnose", "--data", str(data), "--effects", "leakage", "--n-jobs", "1",
+                 "--out", str(tmp_path / "d")], capsys, "compiled GreenLight model",
+                "GLAUDIT_CACHE")
+    assert not (tmp_path / "d").exists()
+    forget()

@@ -101,7 +101,14 @@ def compiled(fn, directory: Path | None = None):
         log.warning("no C compiler found (set CC): the replay falls back to interpreted CVODES")
         return None
     directory = Path(directory or paths.cache_dir() / "compiled")
-    directory.mkdir(parents=True, exist_ok=True)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        from glaudit.errors import ConfigError
+
+        raise ConfigError(f"cannot keep the compiled GreenLight model in {directory} "
+                          f"({exc.strerror or exc}); point $GLAUDIT_CACHE at a writable "
+                          "folder") from None
     with tempfile.TemporaryDirectory(dir=directory) as tmp:
         src = Path(tmp) / f"{fn.name()}.c"
         gen = ca.CodeGenerator(src.name, {"with_header": False})

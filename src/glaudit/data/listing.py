@@ -79,7 +79,12 @@ def contexts(store: DataStore, sources: list[str] | None = None,
     entry = {"columns": list(out.columns), "rows": out.to_dict(orient="records"),
              "omitted": df.attrs.get("omitted", []), **provenance.record()}
     if len(out):  # an empty listing is an answer to report, not one to keep
-        folder.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(target, json.dumps(entry, default=str))
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(target, json.dumps(entry, default=str))
+        except OSError as exc:  # a cache that cannot be written only costs time
+            logging.getLogger("glaudit").warning(
+                "cannot keep the context listing in %s (%s); answering without the cache",
+                folder, exc.strerror or exc)
     out.attrs["omitted"] = entry["omitted"]
     return out
