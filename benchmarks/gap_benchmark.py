@@ -254,11 +254,12 @@ class Case:
 
 
 def code_hash() -> str:
-    """Fingerprint of the replay and the gap engine: a change to either re-runs every case."""
-    from glaudit.gap.season import CODE
-    from glaudit.provenance import source_fingerprint
+    """Fingerprint of the gap engine, the twins and every package module they import: a change
+    to any of them re-runs every case."""
+    from glaudit.gap.season import ENGINE
+    from glaudit.provenance import code_fingerprint
 
-    return source_fingerprint(CODE + ("gap/twin.py",))
+    return code_fingerprint(ENGINE, "glaudit.gap.twin")
 
 
 def cases(split: str) -> list[Case]:

@@ -112,14 +112,14 @@ def test_committed_diagnoses_and_searches_are_current():
     from glaudit import calibrate as K
     from glaudit.gap import season as S
     from glaudit.gap.diagnose import Settings
-    from glaudit.provenance import source_fingerprint
+    from glaudit.provenance import code_fingerprint
 
-    want = source_fingerprint(S.CODE)
+    want = code_fingerprint(S.ENGINE)
     for f in (COMMITTED / "diagnoses").glob("*.json"):
         cfg = json.loads(f.read_text())[runcache.RECORD]["config"]
         assert cfg["code"] == want, f
         assert cfg["settings"] == json.loads(json.dumps(Settings().identity())), f
-    want = source_fingerprint(K.SEARCH_CODE + ("gap/calibration.py", "gap/effects.py"))
+    want = code_fingerprint("glaudit.gap.calibration")
     for f in (COMMITTED / "calibration_de").glob("*.json"):
         assert json.loads(f.read_text())[runcache.RECORD]["config"]["code"] == want, f
 
@@ -146,3 +146,37 @@ def test_rekey_refuses_an_entry_without_a_record(tmp_path):
     with pytest.raises(ConfigError, match="no 'cache' record"):
         runcache.rekey("kind", bare, {"a": 1}, "note", cache=tmp_path)
     assert bare.exists()
+
+
+def test_cache_keys_follow_the_import_graph(tmp_path, monkeypatch):
+    """The code fingerprint covers exactly the package modules a computation imports (also
+    inside functions, also relative imports), computed from the source."""
+    from glaudit import provenance
+
+    pkg = tmp_path / "glaudit"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "sub" / "__init__.py").write_text("")
+    (pkg / "sub" / "a.py").write_text("import numpy\n\ndef f():\n    from . import b\n"
+                                      "    from glaudit.c import thing\n")
+    (pkg / "sub" / "b.py").write_text("X = 1\n")
+    (pkg / "c.py").write_text("thing = 2\n")
+    (pkg / "d.py").write_text("unrelated = 3\n")
+    monkeypatch.setattr(provenance, "PACKAGE", pkg)
+    assert provenance.imported_files("glaudit.sub.a") == (
+        "__init__.py", "c.py", "sub/__init__.py", "sub/a.py", "sub/b.py")
+    before = provenance.code_fingerprint("glaudit.sub.a")
+    (pkg / "d.py").write_text("unrelated = 4\n")  # outside the closure: same key
+    assert provenance.code_fingerprint("glaudit.sub.a") == before
+    (pkg / "sub" / "b.py").write_text("import glaudit.d\nX = 1\n")  # a new import: new key
+    assert "d.py" in provenance.imported_files("glaudit.sub.a")
+    assert provenance.code_fingerprint("glaudit.sub.a") != before
+
+
+def test_the_real_engines_import_what_they_compute_with():
+    from glaudit import provenance
+
+    diag = provenance.imported_files("glaudit.gap.diagnose")
+    assert {"gap/diagnose.py", "gap/cells.py", "replay.py", "integrate.py"} <= set(diag)
+    assert "cli.py" not in diag and "reproduce.py" not in diag and "claims.py" not in diag
+    assert "calibrate.py" in provenance.imported_files("glaudit.gap.calibration")

@@ -216,21 +216,16 @@ def near_bounds(values: dict, tol: float = 0.05) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-#: The code a search result depends on (package paths): changing any of it re-keys the cache,
-#: so a cached search and a recomputed one cannot differ.
-SEARCH_CODE = ("replay.py", "integrate.py", "physics.py", "greenlight.py", "calibrate.py",
-               "data/contract.py", "data/teams.py", "data/readers.py", "data/csvio.py")
-
-
 def search_config(ids: list[str], spec: SearchSpec) -> dict:
-    """What a search result depends on: the contexts, the spec and the source of
-    :data:`SEARCH_CODE` (the configuration that names its :mod:`glaudit.runcache` entry)."""
+    """What a search result depends on: the contexts, the spec and the source of every package
+    module this one imports (:func:`glaudit.provenance.code_fingerprint`; the configuration
+    that names its :mod:`glaudit.runcache` entry)."""
     from dataclasses import asdict
 
-    from glaudit.provenance import source_fingerprint
+    from glaudit.provenance import code_fingerprint
 
     return {"contexts": list(ids), "spec": asdict(spec), "schema": 4,
-            "code": source_fingerprint(SEARCH_CODE)}
+            "code": code_fingerprint(__name__)}
 
 
 def search_key(ids: list[str], spec: SearchSpec) -> str:
@@ -242,7 +237,7 @@ def search_key(ids: list[str], spec: SearchSpec) -> str:
 def cached_search(store, ids: list[str], spec: SearchSpec = SearchSpec(), *, cache=None,
                   n_jobs: int = 2) -> SearchResult:
     """:func:`search` over the contexts named by ``ids``, cached by (ids, spec, the source of
-    :data:`SEARCH_CODE`) as the run-cache entry ``calibration/<hash>.json`` so notebooks 05, 06
+    :func:`search_config`) as the run-cache entry ``calibration/<hash>.json`` so notebooks 05, 06
     and 10 share one search, and a code change that could alter it makes a new one."""
     from glaudit import runcache
     from glaudit.data.contract import load_context

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import tempfile
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -23,34 +22,13 @@ from pathlib import Path
 from glaudit import paths, safeio
 from glaudit.errors import ConfigError, GlauditError
 from glaudit.profiles import Profile, get_profile
+from glaudit.provenance import commit_id  # one definition; callers use reproduce.commit_id
 
 KERNEL = "python3"  # the venv's own ipykernel; notebooks carry no machine-specific kernelspec
 
 
 class ReproduceError(GlauditError):
     """A notebook failed; the message names the notebook and the cell."""
-
-
-DIRTY_EXEMPT = ("figures", "tables", "runs", "docs", "README.md")
-
-
-def commit_id(root: Path = paths.ROOT) -> str:
-    """``git rev-parse HEAD`` of the checkout, ``+dirty`` when tracked code changed.
-
-    The outputs themselves (``figures/``, ``tables/``, rewritten by every reproduction; the
-    report in ``docs/``; the README, whose results block ``12_claims`` rewrites) and the run
-    cache (``runs/``: content-addressed by run spec, with checkpoints that change while
-    runs train) do not count: only changes to what *makes* the outputs do.
-    """
-    try:
-        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
-                              text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
-                                ".", *(f":(exclude){p}" for p in DIRTY_EXEMPT)],
-                               cwd=root, capture_output=True, text=True, check=True).stdout
-        return head + ("+dirty" if dirty.strip() else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def output_dirs(profile: Profile, build_root: Path | None = None) -> tuple[Path, Path]:

@@ -6,7 +6,7 @@ A listing depends on the raw files, the code that reads and windows them, and th
 cache key therefore covers:
 * path, size and modification time of every registered file of the requested sources present
   under the store's root (the registry's sha256 for each is part of the code);
-* the source fingerprint of ``glaudit/data/*.py`` and ``physics.py``;
+* the source fingerprint of ``glaudit.data.contract`` and every package module it imports;
 * the sources, the window spec and whether every candidate window or the selected ones are
   listed.
 
@@ -29,15 +29,14 @@ from glaudit.data import contract
 from glaudit.data.registry import files_of
 from glaudit.data.store import DataStore
 
-CODE = tuple(sorted(f"data/{p.name}" for p in (provenance.PACKAGE / "data").glob("*.py"))) + \
-    ("physics.py",)
 
 
 def _key(store: DataStore, sources: list[str], spec: contract.WindowSpec, every: bool) -> str:
     h = hashlib.sha256()
     h.update(json.dumps({"root": str(Path(store.root).resolve()), "sources": sources,
                          "spec": asdict(spec), "all": every,
-                         "code": provenance.source_fingerprint(CODE)}, sort_keys=True).encode())
+                         "code": provenance.code_fingerprint("glaudit.data.contract")},
+                        sort_keys=True).encode())
     for dataset in sorted({contract.SOURCES[s]["dataset"] for s in sources}):
         for f in files_of(dataset):
             path = Path(store.root) / f.path

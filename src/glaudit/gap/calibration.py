@@ -89,10 +89,9 @@ def _chunk(task):
 
 def de_config(ids: list[str], spec: DESpec) -> dict:
     """What a differential-evolution result depends on (names its run-cache entry)."""
-    from glaudit.provenance import source_fingerprint
+    from glaudit.provenance import code_fingerprint
 
-    return {"contexts": list(ids), "spec": asdict(spec),
-            "code": source_fingerprint(K.SEARCH_CODE + ("gap/calibration.py", "gap/effects.py"))}
+    return {"contexts": list(ids), "spec": asdict(spec), "code": code_fingerprint(__name__)}
 
 
 def de_key(ids: list[str], spec: DESpec) -> str:

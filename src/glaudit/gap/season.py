@@ -30,9 +30,9 @@ from glaudit.gap import cells as C
 from glaudit.gap import effects as E
 from glaudit.gap.diagnose import PENALTY, Settings, diagnose, evaluate, fingerprint
 
-#: What a diagnosis depends on besides its window's data and settings.
-CODE = ("replay.py", "integrate.py", "physics.py", "greenlight.py", "gap/cells.py",
-        "gap/diagnose.py", "gap/effects.py", "gap/noise.py", "gap/nulltest.py")
+#: The module whose computation a diagnosis is: its source and that of every package module it
+#: imports (:func:`glaudit.provenance.code_fingerprint`) key the cached diagnoses.
+ENGINE = "glaudit.gap.diagnose"
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,7 @@ def cache_config(ctx: Context, settings: Settings) -> dict:
     return {"context": ctx.id, "data": fingerprint(ctx),
             "indoor": pd.util.hash_pandas_object(ctx.indoor, index=False).sum().item(),
             "split": str(ctx.split_time), "settings": settings.identity(),
-            "code": provenance.source_fingerprint(CODE)}
+            "code": provenance.code_fingerprint(ENGINE)}
 
 
 def cache_key(ctx: Context, settings: Settings) -> str:
