@@ -5,121 +5,12 @@ benchmark reports how often it names the right one, finds the right cell, recove
 magnitude and predicts the shrinkage that the true effect at its true magnitude gives (the
 oracle), and how it behaves on null twins and on twins whose effect lies outside the library.
 
-Splits (each fixed before it was run; :data:`SPLITS` holds them):
-
-* **tuning**: edition 3 (``agc3-exp1/Reference/d001/impute``): every effect at 0.6 of the way
-  from its default to its farther bound, two pairs, three null twins, three out-of-library
-  twins, noise seeds 1000+. The thresholds of ``glaudit.gap.diagnose.Settings`` were set here.
-* **development**: editions 2 and 4 (``agc2/Reference/d001/impute``,
-  ``agc4/Trigger/d001/impute``): every effect at 0.4 and 0.8 on both, three pairs, three null
-  and three out-of-library twins on each, noise seeds from 1. It was the *reported* split until
-  its result (25 misses, 22 of them ``none`` on gaps comparable with the noise) led to the
-  family-wise support test for gaps within noise; having been seen, it is now development data.
-* **development_2**: editions 1 and 4 on windows used by no other split
-  (``agc1/Sonoma/d058/impute``, ``agc4/Trigger/d039/impute``), the development design with
-  noise seeds from 5001. It was the reported split of the family-wise test (declared before
-  that test ran on any of its cases). Reading its misses showed that the test of two
-  candidates within the margin compared the pair with the gap before either effect, not with
-  the top candidate alone, so that a near-alias was always taken as complementary and the
-  verdict named whichever of the two ranked first; having been seen, it is development data.
-* **development_3**: editions 2 and 3 on windows used by no other split, each the middle
-  window of its trace (``agc2/Reference/d083/impute``, ``agc3-exp2/Koala/d022/impute``), the
-  development design with noise seeds from 9001; declared in the commit that mended the
-  complementarity test (c6a9d0d) and reported at 1966b23: top-1 0.80 on the observable twins.
-  Seven of its fourteen misses were ventilation-discharge twins named wind ventilation or the
-  reverse (wind-driven exchange dominating the buoyancy term 5 to 13 times at open-vent
-  hours): the two effects move the simulation alike, which led to the identifiability step
-  (``verdict.aliases``) and to the paired CI of the cross-fitted tie-break; having been seen,
-  it is development data. Run with both (``alias_ratio`` 0.25 then), it gave top-1 0.90
-  (62 of 69; strict 0.83): the aliases of every group lay at 0.01–0.25 of the named effect's
-  change, every other supported candidate at 0.38 or more, so ``alias_ratio`` was fixed at
-  0.3 between them; four misses named the withheld effect but left 1.6× the noise J (the
-  noise J, then estimated from the log's own hour-to-hour changes, ran low on the smooth twins
-  of this window: its null twins' held-out J was 1.15–1.36× it), while removing 82–92 % of the
-  gap above noise, against at most 49 % on every out-of-library twin of development_2 and
-  development_3 where an effect was selected; hence ``min_explained`` 0.8.
-* **development_4**: editions 1 and 3 on windows used by no other split, the middle windows of
-  teams whose CO2 dosing is logged throughout (``agc1/Croperators/d058/impute``,
-  ``agc3-exp1/CVA/d023/impute``), the development design with noise seeds from 13001;
-  declared in the commit that added the identifiability step (2f90eeb) before any case of it
-  ran, and reported at 03916dc with ``alias_ratio`` and ``min_explained`` fixed as above:
-  top-1 0.88 on its 75 observable twins (strict 0.85), no misattribution. Of its nine misses,
-  three were ``none`` on gaps 1.0–1.13× the noise J and five selected the withheld effect but
-  stayed ``unexplained``; on its null twins the held-out J was 0.87–1.34× the noise J the
-  diagnosis estimated from the log's own hour-to-hour changes, which on these smooth twins is
-  0.70–1.19× the noise they carry. That led to estimating the noise from the hour-to-hour
-  changes of the residual against the default simulation
-  (:func:`glaudit.gap.noise.estimate_noise_sd`: 0.91–1.04× the carried noise on three null
-  twins of each of the nine windows of these splits). Having been seen, it is development
-  data; its committed outputs are those of 03916dc, when it was the reported split (their
-  ``split`` column says ``reported``).
-* **development_5**: editions 1 and 3 on windows used by no other split, the middle windows of
-  teams used by no other split whose heating and CO2 dosing are logged throughout
-  (``agc1/iGrow/d058/impute``, ``agc3-exp1/MondayLettuce/d022/impute``), the development design
-  with noise seeds from 17001; declared in the commit that adopted the residual noise
-  estimate, after that estimate had been checked on the null and out-of-library twins of the
-  four development splits and before any case of it ran. Every threshold of ``Settings`` was
-  as for development_4. Reported at 194601f: top-1 0.88 on its 77 observable twins (strict
-  0.87; 0.92 on the evident ones, 0.97 where the gap exceeds ``none_factor`` × the noise J),
-  no misattribution; seven of its nine misses were ``none`` on twins whose whole gap is
-  0.82–1.17× the noise J, with the withheld effect ranked first and the family-wise
-  Bonferroni-bootstrap bound below zero. That led to the max-T test under the noise model
-  (:mod:`glaudit.gap.nulltest`), checked before adoption, with a prototype of the same
-  computation, on the 19 twins of development_3, development_4 and this split whose gap is
-  within noise and whose top candidate passes the held-out CI and ``min_shrinkage`` (the
-  only twins where the family-wise test can decide):
-  the withheld effect ranked first with p ≤ 0.05 on 6 that the bound had missed, one hit was
-  lost (p 0.054), and the null twin and the wrong top candidate that the bound had passed got
-  p 0.07. Having been seen, it is development data; its committed outputs are those of
-  194601f (their ``split`` column says ``reported``).
-* **development_6**: editions 1 and 3 on windows used by no other split, of teams used by no
-  other split whose heating and CO2 dosing are logged throughout
-  (``agc1/deep_greens/d058/impute``, the middle window of AGC1;
-  ``agc3-exp1/DigitalCucumbers/d018/impute``, a window of AGC3-exp1 whose weather no other split
-  uses), the development design with noise seeds from 21001; declared in the commit that
-  adopted the max-T test (e6cc082), before any case of it ran, with ``family_alpha`` 0.05.
-  Reported at 5d82ecc: top-1 0.96 on its 79 observable twins (strict 0.91), where 1.00,
-  shrinkage within 10 pp 0.93, out-of-library 0/6, but **one null twin supported** (seed
-  21046, lamp air heat: held-out shrinkage 8 %, CI lower end 0.003, max-T p 0.013). With a
-  test that holds its level, a split of six null twins sees one below 0.05 with chance
-  1 − 0.95⁶ = 26 % (before the held-out CI and the margin, which stopped 3 such of the 33
-  development nulls), and the target is none on any null twin; ``family_alpha`` is now 0.01
-  (1 − 0.99⁶ = 6 %). On the development twins run so far, with the prototype's p values, 0.01
-  keeps 5 of the 6 gains over the Bonferroni bound (17009, p 0.024, is lost) and loses 13076
-  (p 0.046) besides 9077; on this split it would lose one hit (21076, p 0.024) and the false
-  support; no null twin of any split has p ≤ 0.01 with its held-out CI above zero. Having been
-  seen, it is development data; its committed outputs are those of 5d82ecc (their ``split``
-  column says ``reported``).
-* **development_7**: editions 1 and 3 on windows used by no other split, of teams used by no
-  other split whose heating and CO2 dosing are logged throughout
-  (``agc1/Reference(Growers)/d058/impute``, the middle window of AGC1;
-  ``agc3-exp1/VeggieMight/d026/impute``, a window of AGC3-exp1 whose weather no other split
-  uses), the development design with noise seeds from 25001; declared in the commit that set
-  ``family_alpha`` to 0.01 (face474), before any case of it ran. Reported at face474: top-1
-  0.86 on its 78 observable twins (strict 0.86; 0.95 where the gap exceeds ``none_factor`` ×
-  the noise J), where 0.95, shrinkage within 10 pp 0.93, null 0/6, out-of-library 0/6. Eight
-  of its eleven misses were within noise, among them three with the withheld effect first at
-  max-T p ≤ 0.001 whose six-block bootstrap CI held zero, and two at p 0.011 and 0.012.
-  Prototypes of two changes were checked on the 39 observable within-noise twins of
-  development_4 to development_7 (and their 22 null and out-of-library twins within noise):
-  judging the gap within noise on the cross-fitted shrinkage with the noise model's CI in
-  place of the block bootstrap's passed the withheld effect, ranked first, on 20 against 19
-  (that CI is wide: a shrinkage within noise is a ratio of two noisy norms of similar size),
-  so it was not adopted; a magnitude grid twice as fine (steps of √2, :data:`glaudit.gap.
-  nulltest.STEPS`) passed it on 21, with no null or out-of-library twin below p 0.03, and was
-  adopted. Having been seen, it is development data; its committed outputs are those of
-  face474 (their ``split`` column says ``reported``).
-* **reported**: editions 2 and 3 on windows whose weather no other split uses
-  (``agc2/Reference/d120/impute``, in the last third of AGC2;
-  ``agc3-exp1/Koala/d034/impute``, a team of AGC3-exp1 used by no other split, its heating
-  and CO2 dosing logged throughout; no AGC1 team whose CO2 dosing is logged is left unused),
-  the development design with noise seeds from 29001; declared in the commit that adopted
-  the finer magnitude grid (6b929e6), before any case of it ran. Every other threshold of
-  ``Settings`` is as for development_7. Reported at 6b929e6: top-1 0.94 on its 77 observable
-  twins (strict 0.94; 0.97 where the gap exceeds ``none_factor`` × the noise J; 5 of the 8
-  within noise), where 1.00, shrinkage within 10 pp 0.95, null 0/6, out-of-library 0/6,
-  12 s per diagnosis; one misattribution, within noise (29001: leakage named a temperature
-  sensor offset).
+Splits (each fixed before it was run; :data:`SPLITS` holds them): **tuning** (the thresholds
+of ``glaudit.gap.diagnose.Settings`` were set there), **development** … **development_7**
+(each was the reported split once; having been seen, each is development data) and
+**reported**, declared with the current engine before any of its cases ran. How each split
+came to be, what it showed and what it changed is the benchmark's history page,
+``benchmarks/README.md``.
 
 Top-1 counts a hit when the verdict names the withheld effect, or names an alias group
 (``verdict.aliases``: candidates the window cannot tell from the named one, decided by the
@@ -127,7 +18,8 @@ diagnosis from the data alone) that holds it; the strict count, the first-named 
 is printed and tabulated beside it, with the number and size of the alias groups.
 
 Each case's result is cached under ``build/gap_benchmark/`` by a hash of the case, the
-settings and the source of the replay and the gap engine, so an interrupted run resumes.
+settings and the source of every package module the engine and the twins import, so an
+interrupted run resumes.
 
     GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_benchmark.py --split reported
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 #: table file -> column -> absolute tolerance (units of the column), for every row. Measured
 #: maximum deviations in the comments: "FMA" is notebooks 05 and 06 re-executed with an empty
-#: run cache, the model compiled with ``-mfma -ffp-contract=fast`` and one thread (2026-12-18);
+#: run cache, the model compiled with ``-mfma -ffp-contract=fast`` and one thread;
 #: "ulp" is the same replays with 1-ulp perturbations of 10 % of the weather inputs.
 TOLERANCES: dict[str, dict[str, float]] = {
     # per context; only the AGC3-exp1 rows move by more than the last printed digit.

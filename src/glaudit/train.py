@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -458,6 +458,3 @@ def run_sweep(specs: list[RunSpec], cache: Path, *, n_jobs: int | None = None,
     by_key = {s.key(): r for (s, _), r in zip(order, done)}
     return [by_key[s.key()] for s in specs]
 
-
-def with_steps(spec: RunSpec, total_steps: int) -> RunSpec:
-    return replace(spec, total_steps=total_steps)

@@ -16,7 +16,6 @@ its curtains as % "opening"; see ``units``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -473,23 +472,3 @@ def agc4_weather(store: DataStore) -> pd.DataFrame:
     t = csvio.text_to_time(df["time"], path, "time")
     df = csvio.finish_time_index(df, t, path)
     return csvio.screen_range(_canonical(df, AGC4_WEATHER_MAP), LIMITS)
-
-
-@dataclass(frozen=True)
-class Table:
-    """A reader in the catalogue: what notebooks list and the coverage figure draws."""
-
-    dataset: str
-    name: str
-    per_team: bool
-
-
-CATALOGUE = [
-    Table("agc1", "Greenhouse_climate", True), Table("agc1", "vip", True),
-    Table("agc1", "meteo", False), Table("agc1", "ResourceCalculations", True),
-    Table("agc1", "Production", True), Table("agc2", "GreenhouseClimate", True),
-    Table("agc2", "Weather", False), Table("agc2", "Resources", True),
-    Table("agc2", "Production", True), Table("agc2", "CropParameters", True),
-    Table("agc3", "GreenhouseClimate (exp 1)", True), Table("agc3", "climate_data (exp 2)", True),
-    Table("agc4", "compartment", True), Table("agc4", "weather", False),
-]

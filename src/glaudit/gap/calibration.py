@@ -94,12 +94,6 @@ def de_config(ids: list[str], spec: DESpec) -> dict:
     return {"contexts": list(ids), "spec": asdict(spec), "code": code_fingerprint(__name__)}
 
 
-def de_key(ids: list[str], spec: DESpec) -> str:
-    from glaudit import runcache
-
-    return runcache.key(de_config(ids, spec))
-
-
 def de_search(contexts: list[Context], spec: DESpec = DESpec(), *, n_jobs: int = 2,
               cache: Path | None = None, progress: bool = True) -> dict:
     """Differential evolution over the twelve parameters (see module doc), cached as the

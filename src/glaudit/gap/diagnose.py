@@ -37,11 +37,9 @@ The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    diagnosis's noise model, the share of ``n_null_draws`` noise series in which some candidate,
    fitted on the scoring half, shrinks the held-out gap as much, must be at most
    ``family_alpha``. Under that noise model the chance that trying every effect on pure noise
-   passes one is ``family_alpha``, however few held-out blocks there are. (Before this test a
-   gap within noise was never attributed; then, up to 2026-12-18, a Bonferroni bound from a
-   block bootstrap of the held-out half was used, whose six 6-hour blocks rarely reach the far
-   tail: on a null twin, development_4 seed 13093, it cleared zero for three candidates, where
-   this test gives p = 0.07.) Greedy forward selection then adds effects (each new one fitted
+   passes one is ``family_alpha``, however few held-out blocks there are (a bound from a block
+   bootstrap of the held-out half would not be: its six 6-hour blocks rarely reach the far
+   tail). Greedy forward selection then adds effects (each new one fitted
    with the selected ones, then all refitted by one coordinate sweep) while the held-out J
    still falls by at least ``min_step_gain`` with a CI excluding zero.
 3. **How far.** Held-out J before and after, per channel and per cell. The verdict names the

@@ -20,9 +20,9 @@ Per channel the noise is a stationary AR(1) series on the hourly log with coeffi
 
   On a twin this recovers the noise it was given (the twin's residual is its noise plus the
   smooth change of the withheld effect); on a real log it also counts hour-to-hour model
-  error that no slow effect can explain, which is the conservative reading. (Up to 2026-12-17
-  the diagnosis used the twins' formula on the log it was given; on smooth twins that runs
-  0.70–1.26× the noise they were given, depending on the window.)
+  error that no slow effect can explain, which is the conservative reading. (The twins' own
+  formula, applied to the log, runs 0.70–1.26× the noise of smooth twins, depending on the
+  window: hence the residual.)
 
 The held-out J of pure noise is then about J_noise = Σ_c sd_c / scale_c (:func:`noise_j`).
 """

@@ -38,11 +38,9 @@ from glaudit.gap.effects import Effect
 from glaudit.gap.noise import PHI
 
 #: Steps away from the default in the fitting coordinate (0..1 over the prior range): from
-#: 0.005 to 0.64 by factors of √2. (Up to 2026-12-18 by factors of 2, eight a side: a log's
-#: grid fit then lay up to a factor √2 from its best magnitude, which costs a true effect more
-#: shrinkage than it costs the noise draws; on the 39 observable within-noise twins of
-#: development_4 to development_7 the finer grid passes the withheld effect on 21 against 19,
-#: and no null twin of those splits gets p below 0.03.)
+#: 0.005 to 0.64 by factors of √2 (with factors of 2 a log's grid fit lies up to √2 from its
+#: best magnitude, which costs a true effect more shrinkage than it costs the noise draws; the
+#: measurement that chose √2 is in the benchmark's history, ``benchmarks/README.md``).
 STEPS = 0.005 * 2.0 ** (np.arange(15) / 2)
 
 

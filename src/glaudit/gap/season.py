@@ -84,10 +84,6 @@ def cache_config(ctx: Context, settings: Settings) -> dict:
             "code": provenance.code_fingerprint(ENGINE)}
 
 
-def cache_key(ctx: Context, settings: Settings) -> str:
-    return runcache.key(cache_config(ctx, settings))
-
-
 def diagnose_window(ctx: Context, settings: Settings = Settings(), *, cache: Path | None = None,
                     progress: bool = False) -> dict:
     """``diagnosis.json`` of one window, from the run cache (``diagnoses/<key>.json``) when
