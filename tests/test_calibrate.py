@@ -102,3 +102,17 @@ def test_search_key_follows_the_code(monkeypatch):
     before = K.search_key(["a"], spec)
     monkeypatch.setattr(provenance, "source_fingerprint", lambda files: "changed-code")
     assert K.search_key(["a"], spec) != before
+
+
+def test_one_fitting_coordinate_and_one_objective():
+    """The unit-range mapping the searches and the gap effects share inverts itself, linear
+    and logarithmic; J is written and computed from one set of scales."""
+    from glaudit import physics, ranges
+
+    for log in (False, True):
+        for z in (0.0, 0.3, 1.0):
+            v = ranges.from_unit(z, 1e-5, 1e-3, log)
+            assert ranges.to_unit(v, 1e-5, 1e-3, log) == pytest.approx(z)
+    assert ranges.from_unit(0.5, 1e-5, 1e-3, True) == pytest.approx(1e-4)
+    assert physics.J_FORMULA == "J = RMSE(T)/5 + RMSE(RH)/20 + RMSE(CO2)/500"
+    assert physics.j_value(5.0, 20.0, 500.0) == 3.0

@@ -10,11 +10,12 @@ import numpy as np
 import pandas as pd
 
 from glaudit import components as C
+from glaudit import physics
 from glaudit.sim import CONFIGS
 from glaudit.train import (PPOSettings, RunSpec, evaluate_rule_floor, load_curve,
                            summarize_trace)
 
-RADIATION_BINS = (0.0, 50.0, 100.0, 200.0, np.inf)
+RADIATION_BINS = physics.RADIATION_BINS
 BIN_LABELS = ("0-50", "50-100", "100-200", "200+")
 
 

@@ -16,7 +16,8 @@ import pandas as pd
 
 from glaudit import greenlight as GL
 from glaudit import replay as R
-from glaudit.data.contract import Context
+from glaudit.data.contract import HALVES, Context
+from glaudit.ranges import to_unit
 
 #: Search bounds of ``tab:calibration_params`` (index: (low, high)), roles and units: all from
 #: the one parameter table, ``glaudit.greenlight``.
@@ -44,8 +45,8 @@ def warm_start_default() -> dict:
     stay GreenLight's (130 W m-2, 5 mg m-2 s-1) instead of growing 4.8-fold."""
     p = R.parameter_vector()
     w = {i: float(np.clip(p[i], lo, hi)) for i, (lo, hi) in BOUNDS.items()}
-    w[108] = float(np.clip(130.0 * w[46], *BOUNDS[108]))
-    w[109] = float(np.clip(5.0 * w[46], *BOUNDS[109]))
+    w[108] = float(np.clip(GL.BOILER_PER_FLOOR * w[46], *BOUNDS[108]))
+    w[109] = float(np.clip(GL.CO2_SUPPLY_PER_FLOOR * w[46], *BOUNDS[109]))
     return w
 
 
@@ -81,7 +82,7 @@ def evaluate(overrides: dict | None, contexts: list[Context], scenario=None) -> 
     for ctx in contexts:
         res = R.replay(ctx, overrides, scenario)
         row = {"context": ctx.id, "ok": res.ok, "error": res.error}
-        for half in ("scoring", "validation"):
+        for half in HALVES:
             o = R.objective(res, ctx, half)
             row.update({f"{half}_{k}": v for k, v in o.items() if k != "error"})
         rows.append(row)
@@ -208,8 +209,7 @@ def near_bounds(values: dict, tol: float = 0.05) -> pd.DataFrame:
     rows = []
     for i, v in values.items():
         lo, hi = BOUNDS[i]
-        f = (np.log(v) - np.log(lo)) / (np.log(hi) - np.log(lo)) if i in LOG_SCALED else \
-            (v - lo) / (hi - lo)
+        f = to_unit(v, lo, hi, i in LOG_SCALED)
         where = "lower" if f <= tol else ("upper" if f >= 1 - tol else "")
         rows.append({"index": i, "parameter": R.PARAMETERS[i], "value": v,
                      "position_in_range": f, "at_or_near_bound": where or "-"})

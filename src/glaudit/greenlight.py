@@ -54,3 +54,15 @@ TABLE: dict[int, Parameter] = {p.index: p for p in [
 SEARCHED = {i: p for i, p in TABLE.items() if p.searched}
 #: Parameter name → index in gl-gym's parameter vector.
 BY_NAME = {p.name: i for i, p in TABLE.items()}
+
+
+#: GreenLight's capacities per floor area: pBoil = BOILER_PER_FLOOR × aFlr (W m-2) and
+#: phiExtCo2 = CO2_SUPPLY_PER_FLOOR × aFlr (mg m-2 s-1), the rule every replay applies when a
+#: parameter set gives the floor area but not the capacities.
+BOILER_PER_FLOOR = 130.0
+CO2_SUPPLY_PER_FLOOR = 5.0
+
+
+def co2_capacity_kg_m2_h(p) -> float:
+    """The CO2 a fully open valve supplies, kg m-2 h-1 (phiExtCo2 / aFlr in mg m-2 s-1)."""
+    return p[BY_NAME["phiExtCo2"]] / p[BY_NAME["aFlr"]] * 3600 * 1e-6

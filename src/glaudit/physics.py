@@ -65,3 +65,22 @@ def vpd_kpa(t_c, rh_pct):
     0.6108 exp(17.27 T / (T + 237.3)) (1 − RH/100), T in °C, RH in %."""
     t_c = np.asarray(t_c, dtype=float)
     return VPD_A_KPA * np.exp(VPD_B * t_c / (t_c + VPD_C)) * (1.0 - np.asarray(rh_pct, float) / 100.0)
+
+
+#: The scales of the climate-fit objective J (the preprint's calibration objective): each
+#: channel's hourly RMSE in units of its scale (°C, % RH, ppm), summed.
+J_SCALES = {"t_air": 5.0, "rh_air": 20.0, "co2_air": 500.0}
+#: J written out, as results record it.
+J_FORMULA = "J = " + " + ".join(f"RMSE({name})/{J_SCALES[c]:g}" for c, name in
+                                (("t_air", "T"), ("rh_air", "RH"), ("co2_air", "CO2")))
+
+
+def j_value(rmse_t, rmse_rh, rmse_co2):
+    """J of three hourly RMSEs (°C, % RH, ppm): see :data:`J_FORMULA`."""
+    return rmse_t / J_SCALES["t_air"] + rmse_rh / J_SCALES["rh_air"] + \
+        rmse_co2 / J_SCALES["co2_air"]
+
+
+#: Edges (W m-2, outside global radiation, left-closed) of the radiation regimes that the
+#: audit's CO2-timing summaries and the gap map's cells use.
+RADIATION_BINS = (0.0, 50.0, 100.0, 200.0, np.inf)

@@ -61,7 +61,7 @@ import pandas as pd
 
 from glaudit import greenlight as GL
 from glaudit import interrupt, physics
-from glaudit.data.contract import Context
+from glaudit.data.contract import HALVES, Context
 from glaudit.errors import ConfigError, DataError
 
 STEP_S = 300.0
@@ -99,9 +99,9 @@ def parameter_vector(overrides: Mapping | None = None) -> np.ndarray:
         p[i] = float(v)
         given.add(i)
     if 108 not in given:
-        p[108] = 130.0 * p[46]
+        p[108] = GL.BOILER_PER_FLOOR * p[46]
     if 109 not in given:
-        p[109] = 5.0 * p[46]
+        p[109] = GL.CO2_SUPPLY_PER_FLOOR * p[46]
     p[112] = p[48] * p[111] * p[23]
     p[120] = (p[49] - p[48]) * p[111] * p[23]
     p[122] = p[48]
@@ -161,7 +161,7 @@ def control_inputs(ctx: Context, p: np.ndarray) -> pd.DataFrame:
     out["vent"] = (a[vents].mean(axis=1) / 100 if vents else 0.0)
     for src, dst in (("scr_energy", "thscr"), ("scr_blackout", "blscr"), ("lamp", "lamp")):
         out[dst] = a[src] / 100 if src in a and a[src].notna().any() else 0.0
-    cap = p[109] / p[46] * 3600 * 1e-6  # kg m-2 h-1 at full valve
+    cap = GL.co2_capacity_kg_m2_h(p)  # kg m-2 h-1 at full valve
     out["co2_sp_target"] = np.nan
     if "co2_dos" in a and a["co2_dos"].notna().any():
         out["co2"] = a["co2_dos"] / cap
@@ -377,7 +377,7 @@ def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario,
     meta = {"boiler_mode": "pipe prescribed" if use_pipe else "heating setpoint" if heating_logged
             else "off (no pipe temperature or heating setpoint logged)",
             "co2_mode": "setpoint tracking" if use_sp else "logged dosing",
-            "co2_capacity_kg_m2_h": float(p[109] / p[46] * 3600 * 1e-6)}
+            "co2_capacity_kg_m2_h": float(GL.co2_capacity_kg_m2_h(p))}
     return _Inputs(x0, u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy().T, targets, d,
                    p, meta)
 
@@ -544,13 +544,15 @@ def rmse(sim, obs) -> float:
 
 
 def objective(res: ReplayResult, ctx: Context, half: str = "validation") -> dict:
-    """J = RMSE(T)/5 + RMSE(RH)/20 + RMSE(CO2)/500 over the valid hourly rows of ``half``, and
+    """J (:data:`glaudit.physics.J_FORMULA`) over the valid hourly rows of ``half``, and
     the pipe-temperature RMSE of the replay itself."""
     if not res.ok:
         return {"J": float("nan"), "rmse_t": float("nan"), "rmse_rh": float("nan"),
                 "rmse_co2": float("nan"), "rmse_pipe": float("nan"), "error": res.error}
     h = res.hourly.assign(valid=ctx.actions["valid"].to_numpy())
     obs = ctx.indoor
+    if half not in HALVES:
+        raise ConfigError(f"half must be one of {HALVES}, not {half!r}")
     pick = (h["time"] >= ctx.split_time) if half == "validation" else (h["time"] < ctx.split_time)
     pick &= h["valid"].astype(bool)
     out = {"rmse_t": rmse(h.loc[pick, "t_air"], obs.loc[pick, "t_air"]),
@@ -558,5 +560,5 @@ def objective(res: ReplayResult, ctx: Context, half: str = "validation") -> dict
            "rmse_co2": rmse(h.loc[pick, "co2_air"], obs.loc[pick, "co2_air"]),
            "rmse_pipe": rmse(h.loc[pick, "t_pipe"], ctx.actions.loc[pick, "t_pipe"])
            if "t_pipe" in ctx.actions else float("nan"), "error": ""}
-    out["J"] = out["rmse_t"] / 5 + out["rmse_rh"] / 20 + out["rmse_co2"] / 500
+    out["J"] = physics.j_value(out["rmse_t"], out["rmse_rh"], out["rmse_co2"])
     return out

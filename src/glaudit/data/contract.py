@@ -46,6 +46,8 @@ ACTIONS = {"vent_lee": "% open", "vent_wind": "% open", "scr_energy": "% (closed
 TARGETS = {"t_air": "°C", "rh_air": "%", "co2_air": "ppm"}
 REQUIRED_WEATHER = ("radiation", "t_out", "rh_out")
 POLICIES = ("impute", "exclude")
+#: The two halves of a window: the first scores candidates, the second validates them.
+HALVES = ("scoring", "validation")
 
 
 @dataclass(frozen=True)
@@ -192,8 +194,8 @@ class Context:
 
     def half(self, which: str) -> "Context":
         """``"scoring"`` (first half) or ``"validation"`` (second half) of the window."""
-        if which not in ("scoring", "validation"):
-            raise ConfigError(f"half must be 'scoring' or 'validation', not {which!r}")
+        if which not in HALVES:
+            raise ConfigError(f"half must be one of {HALVES}, not {which!r}")
         pick = (lambda t: t < self.split_time) if which == "scoring" else \
             (lambda t: t >= self.split_time)
         return Context(f"{self.id}#{which}", self.crop,

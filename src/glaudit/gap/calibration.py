@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from glaudit import calibrate as K
-from glaudit import gates
+from glaudit import gates, ranges
 from glaudit.data.contract import Context
 from glaudit.gap import effects as E
 
@@ -46,9 +46,7 @@ def from_unit(z) -> dict:
     """A point of the unit cube as parameter overrides (index → value) inside the bounds."""
     out = {}
     for i, u in zip(ORDER, np.clip(np.asarray(z, float), 0.0, 1.0)):
-        lo, hi = K.BOUNDS[i]
-        out[i] = float(np.exp(np.log(lo) + u * (np.log(hi) - np.log(lo)))) \
-            if i in K.LOG_SCALED else float(lo + u * (hi - lo))
+        out[i] = ranges.from_unit(u, *K.BOUNDS[i], i in K.LOG_SCALED)
     return K.feasible(out)
 
 
@@ -56,9 +54,7 @@ def to_unit(values: dict) -> np.ndarray:
     z = []
     for i in ORDER:
         lo, hi = K.BOUNDS[i]
-        v = float(np.clip(values[i], lo, hi))
-        z.append((np.log(v) - np.log(lo)) / (np.log(hi) - np.log(lo)) if i in K.LOG_SCALED
-                 else (v - lo) / (hi - lo))
+        z.append(ranges.to_unit(float(np.clip(values[i], lo, hi)), lo, hi, i in K.LOG_SCALED))
     return np.asarray(z)
 
 

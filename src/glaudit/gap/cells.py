@@ -32,10 +32,10 @@ from glaudit import physics
 from glaudit.data.contract import Context
 
 J_CHANNELS = ("t_air", "rh_air", "co2_air")
-SCALES = {"t_air": 5.0, "rh_air": 20.0, "co2_air": 500.0, "vp_air": 0.5}
+SCALES = {**physics.J_SCALES, "vp_air": 0.5}
 UNITS = {"t_air": "°C", "rh_air": "%", "co2_air": "ppm", "vp_air": "kPa"}
 CHANNELS = (*J_CHANNELS, "vp_air")
-RADIATION_BINS = (0.0, 50.0, 100.0, 200.0, np.inf)
+RADIATION_BINS = physics.RADIATION_BINS
 VENT_CLOSED, VENT_WIDE = 2.0, 25.0   # % open
 SCREEN_CLOSED = 50.0                 # % closed
 PIPE_ON = 5.0                        # °C above air

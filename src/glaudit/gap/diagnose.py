@@ -61,7 +61,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 import pandas as pd
 
-from glaudit import provenance
+from glaudit import physics, provenance
 from glaudit import replay as R
 from glaudit.data.contract import Context
 from glaudit.errors import DataError, GlauditError
@@ -679,7 +679,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                       "cells": cell_rows.to_dict("records")},
         "settings": {**asdict(settings), "effects": list(settings.effects),
                      "noise_model": "AR(1), see glaudit.gap.noise",
-                     "objective": "J = RMSE(T)/5 + RMSE(RH)/20 + RMSE(CO2)/500, hourly",
+                     "objective": f"{physics.J_FORMULA}, hourly",
                      "halves": "scoring: hours before split_time; held out: the rest"},
         "solver_failures": int(sum(c.failures for c in judged)),
         **provenance.record(),

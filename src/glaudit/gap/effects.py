@@ -23,6 +23,7 @@ import numpy as np
 
 from glaudit import replay as R
 from glaudit.errors import ConfigError
+from glaudit.ranges import from_unit, to_unit
 
 KINDS = ("model", "sensor")
 
@@ -63,15 +64,10 @@ class Effect:
 
     # fitting coordinate: 0 .. 1 over the (log-)range
     def to_unit(self, value: float) -> float:
-        if self.log_scale:
-            return (np.log(value) - np.log(self.low)) / (np.log(self.high) - np.log(self.low))
-        return (value - self.low) / (self.high - self.low)
+        return to_unit(value, self.low, self.high, self.log_scale)
 
     def from_unit(self, z: float) -> float:
-        z = float(np.clip(z, 0.0, 1.0))
-        if self.log_scale:
-            return float(np.exp(np.log(self.low) + z * (np.log(self.high) - np.log(self.low))))
-        return float(self.low + z * (self.high - self.low))
+        return from_unit(float(np.clip(z, 0.0, 1.0)), self.low, self.high, self.log_scale)
 
     def toward_bound(self, fraction: float) -> float:
         """The magnitude ``fraction`` of the way from the default to the farther bound (in the
