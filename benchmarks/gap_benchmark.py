@@ -49,7 +49,7 @@ from glaudit import paths, runcache
 from glaudit import replay as R
 from glaudit.data.contract import load_context
 from glaudit.data.store import open_store
-from glaudit.gap import cells as C
+from glaudit.gap import cells
 from glaudit.gap import effects as E
 from glaudit.gap.diagnose import Settings, diagnose
 from glaudit.gap.twin import make_twin
@@ -199,24 +199,24 @@ def log_change(case: Case):
     return change
 
 
-def oracle_evidence(fr: C.Frame, base_sim: dict, oracle_sim: dict, settings: Settings) -> dict:
+def oracle_evidence(fr: cells.Frame, base_sim: dict, oracle_sim: dict, settings: Settings) -> dict:
     """The held-out shrinkage of the true effects at their true magnitudes on the twin (frame
     ``fr``; ``base_sim`` and ``oracle_sim`` the replays without and with them), with the
     diagnosis's own block-bootstrap CI: whether the held-out half holds evidence of the withheld
     effect at all (a property of the case; no fitted magnitude can do better)."""
     hob = np.unique(fr.block[fr.heldout])
-    weights = C.bootstrap_weights(len(hob), settings.n_boot, settings.seed + 1)
-    base = C.block_sse(fr, base_sim, fr.heldout)
-    oracle = C.block_sse(fr, oracle_sim, fr.heldout)
-    _, lo, hi = C.shrinkage_ci(base, oracle, weights, hob, settings.level)
+    weights = cells.bootstrap_weights(len(hob), settings.n_boot, settings.seed + 1)
+    base = cells.block_sse(fr, base_sim, fr.heldout)
+    oracle = cells.block_sse(fr, oracle_sim, fr.heldout)
+    _, lo, hi = cells.shrinkage_ci(base, oracle, weights, hob, settings.level)
     return {"oracle_ci_low": lo, "oracle_ci_high": hi}
 
 
 def replay_pair(ctx, truth: dict) -> tuple[dict, dict]:
     """The simulated hourly channels of ``ctx`` without and with the true effects. A twin keeps
     its real context's weather, actions and first log row, so either may be passed."""
-    return (C.simulated(R.replay(ctx).hourly),
-            C.simulated(R.replay(ctx, scenario=E.scenario(truth)).hourly))
+    return (cells.simulated(R.replay(ctx).hourly),
+            cells.simulated(R.replay(ctx, scenario=E.scenario(truth)).hourly))
 
 
 def _twin(case: Case, store):
@@ -234,7 +234,7 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
             # rows of this code written before the oracle's CI was recorded: add it (cheap:
             # the twin and two replays; the diagnosis itself is not recomputed)
             _, twin = _twin(case, store)
-            row.update(oracle_evidence(C.frame(twin, settings.block_hours),
+            row.update(oracle_evidence(cells.frame(twin, settings.block_hours),
                                        *replay_pair(twin, dict(case.effects)), settings))
             atomic_write_text(target, json.dumps(row, indent=1, default=float) + "\n")
         return row
@@ -243,16 +243,16 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
     t0 = time.perf_counter()
     diag = diagnose(twin, settings, progress=False)
     seconds = time.perf_counter() - t0
-    fr = C.frame(twin, settings.block_hours)
+    fr = cells.frame(twin, settings.block_hours)
     # oracle: the true effects at their true magnitudes (library cases), judged on the twin
     base_sim, oracle_sim = replay_pair(ctx, truth)
     j_before = diag["heldout_J"]["before"]
-    j_oracle = C.objective(fr, oracle_sim, "heldout")["J"]
+    j_oracle = cells.objective(fr, oracle_sim, "heldout")["J"]
     noise_free, _ = make_twin(ctx, truth, noise="none", log_change=log_change(case))
-    fr_clean = C.frame(noise_free, settings.block_hours)
-    oracle_map = C.cell_table(fr_clean, base_sim, fr_clean.rows("all"), n_boot=10)
-    oracle_where = C.where(oracle_map)
-    cells_j = oracle_map[oracle_map.in_J & (oracle_map.regime != C.ALL)].set_index(
+    fr_clean = cells.frame(noise_free, settings.block_hours)
+    oracle_map = cells.cell_table(fr_clean, base_sim, fr_clean.rows("all"), n_boot=10)
+    oracle_where = cells.where(oracle_map)
+    cells_j = oracle_map[oracle_map.in_J & (oracle_map.regime != cells.ALL)].set_index(
         ["channel", "regime"])["share"]
     verdict = diag["verdict"]
     tie = diag.get("tie_break") or {}

@@ -31,7 +31,7 @@ import pandas as pd
 
 from glaudit import components as C
 from glaudit import stats
-from glaudit.data import readers as R
+from glaudit.data import readers
 from glaudit.data.daily import UNITS, daily_summary, resources_summary
 from glaudit.data.store import DataStore
 from glaudit.data.teams import source_teams, team_data
@@ -76,7 +76,8 @@ def resources_days(store: DataStore, ds: Dataset, team: str) -> pd.DataFrame:
     if ds.name != "agc2":
         raise DataError(None, f"{ds.name}/{team}: no climate file and no resource-only summary "
                               "for this dataset")
-    return resources_summary(ds.source, team, R.agc2_resources(store, team), R.agc2_weather(store))
+    return resources_summary(ds.source, team, readers.agc2_resources(store, team),
+                             readers.agc2_weather(store))
 
 
 def teams_with_yields(yields: pd.DataFrame, ds: Dataset) -> list[str]:
@@ -106,7 +107,7 @@ def team_days(store: DataStore, ds: Dataset, teams: list[str] | None = None) -> 
                                   f"(present: {with_climate}) and {ds.name} has no daily "
                                   "resource summary to score it from")
         if ds.name == "agc2":  # every team's dose from the same file
-            res = R.agc2_resources(store, team).set_index("date")["co2_cons"]
+            res = readers.agc2_resources(store, team).set_index("date")["co2_cons"]
             d["co2_dosing"] = d["date"].map(res).astype(float)
         frames.append(d)
     if not frames:

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from glaudit.data import readers as R
+from glaudit.data import readers
 from glaudit.data.store import DataStore
 from glaudit.errors import ConfigError
 
@@ -41,16 +41,17 @@ def source_teams(store: DataStore, source: str) -> list[str]:
     if source not in SOURCES:
         raise ConfigError(f"unknown source {source!r}; known: {list(SOURCES)}")
     if source == "agc3-exp2":
-        return [t for t in R.AGC3_TEAMS if store.has(f"{R.AGC3_EXP[2]}/{t}/climate_data.csv")]
-    return R.teams(store, SOURCES[source]["dataset"])
+        return [t for t in readers.AGC3_TEAMS
+                if store.has(f"{readers.AGC3_EXP[2]}/{t}/climate_data.csv")]
+    return readers.teams(store, SOURCES[source]["dataset"])
 
 
 def _climate_paths(source: str) -> dict[str, str]:
     """Team -> registered path of its indoor-climate file (AGC4's layout is read elsewhere)."""
-    table = {"agc1": ("agc1/{t}/Greenhouse_climate.csv", R.AGC1_TEAMS),
-             "agc2": ("agc2/{t}/GreenhouseClimate.csv", R.AGC2_TEAMS),
-             "agc3-exp1": (R.AGC3_EXP[1] + "/{t}/GreenhouseClimate.csv", R.AGC3_TEAMS),
-             "agc3-exp2": (R.AGC3_EXP[2] + "/{t}/climate_data.csv", R.AGC3_TEAMS)}
+    table = {"agc1": ("agc1/{t}/Greenhouse_climate.csv", readers.AGC1_TEAMS),
+             "agc2": ("agc2/{t}/GreenhouseClimate.csv", readers.AGC2_TEAMS),
+             "agc3-exp1": (readers.AGC3_EXP[1] + "/{t}/GreenhouseClimate.csv", readers.AGC3_TEAMS),
+             "agc3-exp2": (readers.AGC3_EXP[2] + "/{t}/climate_data.csv", readers.AGC3_TEAMS)}
     if source not in table:
         return {}
     pattern, names = table[source]
@@ -93,30 +94,30 @@ def team_data(store: DataStore, source: str, team: str) -> TeamData:
     notes: list[str] = []
     resources = None
     if source == "agc1":
-        indoor = R.agc1_climate(store, team)
+        indoor = readers.agc1_climate(store, team)
         if store.has(f"agc1/{team}/vip.csv"):
-            indoor = _merge(indoor, R.agc1_vip(store, team), ["co2_vip", "t_heat_vip"])
+            indoor = _merge(indoor, readers.agc1_vip(store, team), ["co2_vip", "t_heat_vip"])
         else:
             notes.append(f"agc1/{team}/vip.csv missing: no CO2 or heating setpoints")
-        weather = R.agc1_meteo(store)
-        resources = R.agc1_resources(store, team)
+        weather = readers.agc1_meteo(store)
+        resources = readers.agc1_resources(store, team)
         notes.append("no 5-min CO2 dosing logged; daily ResourceCalculations.CO2_dosage only")
     elif source == "agc2":
-        indoor = R.agc2_climate(store, team)
-        weather = R.agc2_weather(store)
-        resources = R.agc2_resources(store, team)
+        indoor = readers.agc2_climate(store, team)
+        weather = readers.agc2_weather(store)
+        resources = readers.agc2_resources(store, team)
     elif source == "agc3-exp1":
-        indoor = _merge(R.agc3_climate(store, team, 1), R.agc3_controls(store, team),
+        indoor = _merge(readers.agc3_climate(store, team, 1), readers.agc3_controls(store, team),
                         ["co2_vip", "t_heat_vip"])
-        weather = R.agc3_weather(store, 1)
+        weather = readers.agc3_weather(store, 1)
         notes.append("Koidra-processed; curtain columns documented as % opening")
     elif source == "agc3-exp2":
-        indoor = R.agc3_climate(store, team, 2)
-        weather = R.agc3_weather(store, 2)
+        indoor = readers.agc3_climate(store, team, 2)
+        weather = readers.agc3_weather(store, 2)
         notes.append("15-min climate (Koala 5-min); weather irregular 5/10-min")
     else:
-        indoor = R.agc4_compartment(store, team)
-        weather = R.agc4_weather(store)
+        indoor = readers.agc4_compartment(store, team)
+        weather = readers.agc4_weather(store)
         notes.append("derived 10-min table; RH derived from humidity deficit")
     return TeamData(source, team, crop, indoor, weather, resources, notes)
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from glaudit.data import readers as R
+from glaudit.data import readers
 from glaudit.data.store import DataStore
 
 AGC2_TRIAL_START = pd.Timestamp("2019-12-16")
@@ -31,25 +31,26 @@ DEFINITIONS = {
 def team_yields(store: DataStore) -> pd.DataFrame:
     """One row per team with data: dataset, crop, team, yield_a, yield_ab (kg m-2), rank."""
     rows = []
-    for team in R.AGC1_TEAMS:
+    for team in readers.AGC1_TEAMS:
         if store.has(f"agc1/{team}/Production.csv"):
-            p = R.agc1_production(store, team).dropna(subset=["prod_a_cum"])
+            p = readers.agc1_production(store, team).dropna(subset=["prod_a_cum"])
             last = p.iloc[-1]
             rows.append(("agc1", "cucumber", team, last.prod_a_cum,
                          last.prod_a_cum + last.prod_b_cum, len(p), ""))
-    for team in R.AGC2_TEAMS:
+    for team in readers.AGC2_TEAMS:
         if store.has(f"agc2/{team}/Production.csv"):
-            p = R.agc2_production(store, team)
+            p = readers.agc2_production(store, team)
             early = p["date"] < AGC2_TRIAL_START
             q = p.loc[~early]
             note = f"{int(early.sum())} row(s) before trial start excluded" if early.any() else ""
             rows.append(("agc2", "cherry_tomato", team, q.prod_a.sum(),
                          q.prod_a.sum() + q.prod_b.sum(), len(q), note))
-    for team in R.AGC3_TEAMS:
-        if not R.agc3_harvest_present(store, team):  # files absent: no row (a corrupt file raises)
+    for team in readers.AGC3_TEAMS:
+        # files absent: no row (a corrupt file raises)
+        if not readers.agc3_harvest_present(store, team):
             continue
-        crop = R.agc3_crop(store, team)
-        dens = R.agc3_plant_density(store, team)
+        crop = readers.agc3_crop(store, team)
+        dens = readers.agc3_plant_density(store, team)
         day = crop["harvest_date"].iloc[0]
         d = dens.loc[dens["date"] <= day, "plant_density"]
         density = float(d.iloc[-1]) if len(d) else float("nan")
@@ -61,7 +62,8 @@ def team_yields(store: DataStore) -> pd.DataFrame:
     df = pd.DataFrame(rows, columns=["dataset", "crop", "team", "yield_a", "yield_ab",
                                      "n_records", "note"])
     df["rank_a"] = df.groupby("dataset")["yield_a"].rank(ascending=False, method="min").astype(int)
-    df["rank_ab"] = df.groupby("dataset")["yield_ab"].rank(ascending=False, method="min").astype(int)
+    df["rank_ab"] = (df.groupby("dataset")["yield_ab"].rank(ascending=False, method="min")
+                     .astype(int))
     df["definition"] = df["dataset"].map(DEFINITIONS)
     df.attrs["units"] = {"yield_a": "kg m-2", "yield_ab": "kg m-2"}
     return df.sort_values(["dataset", "rank_a"]).reset_index(drop=True)

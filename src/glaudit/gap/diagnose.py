@@ -65,7 +65,7 @@ from glaudit import physics, provenance
 from glaudit import replay as R
 from glaudit.data.contract import Context
 from glaudit.errors import DataError, GlauditError
-from glaudit.gap import cells as C
+from glaudit.gap import cells
 from glaudit.gap import effects as E
 from glaudit.gap import nulltest
 from glaudit.gap.noise import estimate_noise_sd, noise_j
@@ -158,7 +158,7 @@ def _fit(ctx, fp, fr, name, fixed, settings, half="scoring") -> tuple[float, flo
         if not res.ok:
             fails[0] += 1
             return PENALTY
-        j = C.objective(fr, C.simulated(res.hourly), half)["J"]
+        j = cells.objective(fr, cells.simulated(res.hourly), half)["J"]
         return j if np.isfinite(j) else PENALTY
 
     r = minimize_scalar(lambda z: score(e.from_unit(z)), bounds=(0.0, 1.0), method="bounded",
@@ -175,7 +175,7 @@ def fit_task(ctx: Context, fp: str, new: str, selected: dict, settings: Settings
     """Fit ``new`` on ``half`` with the ``selected`` effects held, then refit each selected one
     with the others held (one coordinate sweep). Returns the magnitudes and the simulated
     hourly channels."""
-    fr = C.frame(ctx, settings.block_hours)
+    fr = cells.frame(ctx, settings.block_hours)
     values = dict(selected)
     v, j, nfev, fails = _fit(ctx, fp, fr, new, values, settings, half)
     values[new] = v
@@ -187,7 +187,7 @@ def fit_task(ctx: Context, fp: str, new: str, selected: dict, settings: Settings
     res = evaluate(ctx, fp, values)
     return {"effect": new, "values": values, "scoring_J": j, "evaluations": nfev,
             "failures": fails, "ok": res.ok,
-            "sim": C.simulated(res.hourly) if res.ok else None}
+            "sim": cells.simulated(res.hourly) if res.ok else None}
 
 
 def grid_task(ctx: Context, fp: str, name: str) -> list:
@@ -196,16 +196,16 @@ def grid_task(ctx: Context, fp: str, name: str) -> list:
     out = []
     for value in nulltest.magnitude_grid(E.get(name)):
         res = evaluate(ctx, fp, {name: value})
-        out.append(C.simulated(res.hourly) if res.ok else None)
+        out.append(cells.simulated(res.hourly) if res.ok else None)
     return out
 
 
 # ----------------------------------------------------------------- judging (main process)
-def check_splittable(ctx: Context, fr: C.Frame, settings: Settings, source=None) -> None:
+def check_splittable(ctx: Context, fr: cells.Frame, settings: Settings, source=None) -> None:
     """A window too short to split into scoring and held-out halves is refused."""
     for half in ("scoring", "heldout"):
         rows = fr.rows(half)
-        for c in C.J_CHANNELS:
+        for c in cells.J_CHANNELS:
             n = int((rows & fr.valid[c]).sum())
             if n < settings.min_half_hours:
                 raise DataError(source or ctx.id,
@@ -218,21 +218,21 @@ def check_splittable(ctx: Context, fr: C.Frame, settings: Settings, source=None)
 
 
 def _diff(a: dict, b: dict) -> dict:
-    return {c: a[c] - b[c] for c in C.J_CHANNELS}
+    return {c: a[c] - b[c] for c in cells.J_CHANNELS}
 
 
-def similarity(fr: C.Frame, sim_effect: dict, sim_base: dict) -> float:
+def similarity(fr: cells.Frame, sim_effect: dict, sim_base: dict) -> float:
     """Cosine similarity over the cells of the effect's change to the simulation and the
     observed gap (log − simulation): 1 = the effect moves the simulation exactly where, and in
     the direction, the log lies."""
     rows = fr.rows("all")
-    a = C.cell_means(fr, _diff(sim_effect, sim_base), rows)
-    b = C.cell_means(fr, _diff(fr.obs, sim_base), rows)
+    a = cells.cell_means(fr, _diff(sim_effect, sim_base), rows)
+    b = cells.cell_means(fr, _diff(fr.obs, sim_base), rows)
     na, nb = np.linalg.norm(a), np.linalg.norm(b)
     return float(a @ b / (na * nb)) if na > 0 and nb > 0 else 0.0
 
 
-def cell_shrinkage(fr: C.Frame, before: dict, after: dict, weights: np.ndarray,
+def cell_shrinkage(fr: cells.Frame, before: dict, after: dict, weights: np.ndarray,
                    level: float) -> pd.DataFrame:
     """Held-out RMSE per (J channel, regime) before and after, the shrinkage
     1 − RMSE_after / RMSE_before and its block-bootstrap CI."""
@@ -241,7 +241,7 @@ def cell_shrinkage(fr: C.Frame, before: dict, after: dict, weights: np.ndarray,
     index = {b: i for i, b in enumerate(blocks)}
     q = (1 - level) / 2
     out = []
-    for c in C.J_CHANNELS:
+    for c in cells.J_CHANNELS:
         m = rows & fr.valid[c] & np.isfinite(before[c]) & np.isfinite(after[c])
         eb = (before[c] - fr.obs[c]) ** 2
         ea = (after[c] - fr.obs[c]) ** 2
@@ -291,9 +291,9 @@ def _judge(fr, fit, base_sse, sim_base, weights, hob, settings,
         return _Judged(fit["effect"], fit["values"], None, np.nan, np.nan, np.nan, np.nan, 0.0,
                        fit["evaluations"], fit["failures"] + 1, family_p=family_p)
     sim = fit["sim"]
-    after = C.block_sse(fr, sim, fr.heldout)
-    point, lo, hi = C.shrinkage_ci(base_sse, after, weights, hob, settings.level)
-    return _Judged(fit["effect"], fit["values"], sim, C.objective(fr, sim, "heldout")["J"],
+    after = cells.block_sse(fr, sim, fr.heldout)
+    point, lo, hi = cells.shrinkage_ci(base_sse, after, weights, hob, settings.level)
+    return _Judged(fit["effect"], fit["values"], sim, cells.objective(fr, sim, "heldout")["J"],
                    point, lo, hi, similarity(fr, sim, sim_base), fit["evaluations"],
                    fit["failures"], family_p=family_p)
 
@@ -309,7 +309,7 @@ def _passes(c: _Judged, gap_ok: bool, settings: Settings) -> bool:
 
 def _heldout_j(sse: tuple) -> float:
     """Held-out J from the per-block (sse, count) of :func:`glaudit.gap.cells.block_sse`."""
-    return float(C.j_from_sse(sse[0].sum(0), sse[1].sum(0)))
+    return float(cells.j_from_sse(sse[0].sum(0), sse[1].sum(0)))
 
 
 def _forward_step(ctx, fp, fr, selected: dict, pool: list[str], current_sse, weights, hob,
@@ -325,8 +325,8 @@ def _forward_step(ctx, fp, fr, selected: dict, pool: list[str], current_sse, wei
     for f in fits:
         if not f["ok"]:
             continue
-        after = C.block_sse(fr, f["sim"], fr.heldout)
-        point, lo, hi = C.shrinkage_ci(current_sse, after, weights, hob, settings.level)
+        after = cells.block_sse(fr, f["sim"], fr.heldout)
+        point, lo, hi = cells.shrinkage_ci(current_sse, after, weights, hob, settings.level)
         if best is None or point > best[1]:
             best = (f, point, lo, hi)
     if best is None:
@@ -343,7 +343,7 @@ def _complementary(ctx, fp, fr, top: _Judged, runner: _Judged, weights, hob, set
     """The forward step that adds ``runner`` to ``top`` (the two within the margin), judged
     against ``top`` alone: the pair is complementary only if it shrinks the held-out gap
     further than the top candidate does. Returns the step or None."""
-    top_sse = C.block_sse(fr, top.sim, fr.heldout)
+    top_sse = cells.block_sse(fr, top.sim, fr.heldout)
     return _forward_step(ctx, fp, fr, dict(top.values), [runner.effect], top_sse, weights, hob,
                          settings, progress, j_before)
 
@@ -361,8 +361,8 @@ def cross_fitted(ctx, fp, fr, cands: list, sim0: dict, settings: Settings, progr
     fits = parallel_map(fit_task, [(ctx, fp, c.effect, {}, settings, "heldout") for c in cands],
                         n_jobs=settings.n_jobs, desc="tie: reverse fold", progress=progress)
     blocks = np.unique(fr.block)
-    weights = C.bootstrap_weights(len(blocks), settings.n_boot, settings.seed + 3)
-    base = C.block_sse(fr, sim0, fr.rows("all"))
+    weights = cells.bootstrap_weights(len(blocks), settings.n_boot, settings.seed + 3)
+    base = cells.block_sse(fr, sim0, fr.rows("all"))
     out = {"shrinkage": [], "ci_low": [], "ci_high": []}
     boots = []
     for c, f in zip(cands, fits):
@@ -371,17 +371,17 @@ def cross_fitted(ctx, fp, fr, cands: list, sim0: dict, settings: Settings, progr
                 out[k].append(np.nan)
             boots.append(None)
             continue
-        sa, na = C.block_sse(fr, c.sim, fr.heldout)      # scoring-half fit, held-out hours
-        sb, nb = C.block_sse(fr, f["sim"], fr.scoring)   # held-out-half fit, scoring hours
-        s, boot = C.shrinkage_boot(base, (sa + sb, na + nb), weights, blocks)
-        lo, hi = C.quantile_ci(boot, settings.level)
+        sa, na = cells.block_sse(fr, c.sim, fr.heldout)      # scoring-half fit, held-out hours
+        sb, nb = cells.block_sse(fr, f["sim"], fr.scoring)   # held-out-half fit, scoring hours
+        s, boot = cells.shrinkage_boot(base, (sa + sb, na + nb), weights, blocks)
+        lo, hi = cells.quantile_ci(boot, settings.level)
         out["shrinkage"].append(s)
         out["ci_low"].append(lo)
         out["ci_high"].append(hi)
         boots.append(boot)
     diff = (np.nan, np.nan, np.nan)
     if len(boots) == 2 and boots[0] is not None and boots[1] is not None:
-        lo, hi = C.quantile_ci(boots[0] - boots[1], settings.level)
+        lo, hi = cells.quantile_ci(boots[0] - boots[1], settings.level)
         if np.isfinite(lo):
             diff = (out["shrinkage"][0] - out["shrinkage"][1], lo, hi)
     out["diff"] = tuple(float(x) for x in diff)
@@ -406,16 +406,16 @@ def resolve_tie(top: _Judged, runner: _Judged, cf: dict, gap_ok: bool,
     return None
 
 
-def prediction_distance(fr: C.Frame, sim_a: dict, sim_b: dict) -> float:
+def prediction_distance(fr: cells.Frame, sim_a: dict, sim_b: dict) -> float:
     """How far apart two simulations lie, in the units of J: Σ_c RMSE_c(a − b) / scale_c over
     the valid hours of the whole window (0 = the same prediction; a channel with no hour in
     common counts 0)."""
-    sse, cnt = C.block_sse(fr, sim_a, fr.rows("all"), reference=sim_b)
+    sse, cnt = cells.block_sse(fr, sim_a, fr.rows("all"), reference=sim_b)
     s, n = sse.sum(axis=0), cnt.sum(axis=0)
-    return float(C.j_from_sse(np.where(n > 0, s, 0.0), np.where(n > 0, n, 1.0)))
+    return float(cells.j_from_sse(np.where(n > 0, s, 0.0), np.where(n > 0, n, 1.0)))
 
 
-def alias_measures(fr: C.Frame, sim_a: dict, sim_b: dict, sim0: dict, j_noise: float) -> dict:
+def alias_measures(fr: cells.Frame, sim_a: dict, sim_b: dict, sim0: dict, j_noise: float) -> dict:
     """How far two candidates' fitted predictions lie apart: in J (``distance_J``), over the
     measurement-noise J (``distance_over_noise``) and as a share of the size of the first one's
     change to the default simulation (``relative_distance``: 0 = the second reproduces the
@@ -432,7 +432,7 @@ def is_alias(m: dict, settings: Settings) -> bool:
     return bool(m["relative_distance"] <= settings.alias_ratio)
 
 
-def identifiability(fr: C.Frame, lead: _Judged, judged: list, exclude: set, sim0: dict,
+def identifiability(fr: cells.Frame, lead: _Judged, judged: list, exclude: set, sim0: dict,
                     j_noise: float, gap_ok: bool, settings: Settings,
                     known: dict | None = None) -> list[dict]:
     """Every other candidate that passes the support test itself, with how far its fitted
@@ -503,22 +503,22 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
 
     chosen = E.names(list(settings.effects) or "all")
     settings = replace(settings, effects=tuple(chosen))
-    fr = C.frame(ctx, settings.block_hours)
+    fr = cells.frame(ctx, settings.block_hours)
     check_splittable(ctx, fr, settings, source)
     fp = fingerprint(ctx)
     base = evaluate(ctx, fp, {})
     if not base.ok:
         raise SolverError(f"{source or ctx.id}: the replay with default GreenLight failed "
                           f"({base.error}); nothing to diagnose")
-    sim0 = C.simulated(base.hourly)
+    sim0 = cells.simulated(base.hourly)
     noise = estimate_noise_sd(fr.obs, fr.valid, sim0)
     j_noise = noise_j(noise)
-    gap_map = C.cell_table(fr, sim0, fr.rows("all"), n_boot=settings.n_boot,
+    gap_map = cells.cell_table(fr, sim0, fr.rows("all"), n_boot=settings.n_boot,
                            seed=settings.seed, level=settings.level)
     hob = np.unique(fr.block[fr.heldout])
-    weights = C.bootstrap_weights(len(hob), settings.n_boot, settings.seed + 1)
-    base_sse = C.block_sse(fr, sim0, fr.heldout)
-    ch_before = C.objective(fr, sim0, "heldout")
+    weights = cells.bootstrap_weights(len(hob), settings.n_boot, settings.seed + 1)
+    base_sse = cells.block_sse(fr, sim0, fr.heldout)
+    ch_before = cells.objective(fr, sim0, "heldout")
     j_before = ch_before["J"]
     gap_ok = j_before > settings.none_factor * j_noise
 
@@ -600,7 +600,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                                     "not aliases, and not ahead by the margin with a paired CI "
                                     "above zero when cross-fitted over the whole window")
         if selected:
-            current_sse = C.block_sse(fr, current_sim, fr.heldout)
+            current_sse = cells.block_sse(fr, current_sim, fr.heldout)
             while len(selected) < settings.max_effects:
                 if _heldout_j(current_sse) <= settings.none_factor * j_noise:
                     break  # what is left is within measurement noise
@@ -614,7 +614,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                     break
                 selected = dict(step[0]["values"])
                 current_sim = step[0]["sim"]
-                current_sse = C.block_sse(fr, current_sim, fr.heldout)
+                current_sse = cells.block_sse(fr, current_sim, fr.heldout)
     for c in judged:
         c.supported = c.effect in selected
     ident = (identifiability(fr, lead, judged, set(selected), sim0, j_noise, gap_ok, settings,
@@ -622,10 +622,10 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
              if lead is not None else [])
     aliases = [a["effect"] for a in ident if a["alias"]]
 
-    ch_after = C.objective(fr, current_sim, "heldout")
+    ch_after = cells.objective(fr, current_sim, "heldout")
     j_after = ch_after["J"]
     explained = (j_before - j_after) / (j_before - j_noise) if j_before > j_noise else 0.0
-    where = C.where(gap_map)
+    where = cells.where(gap_map)
     verdict_effect = name_verdict(selected, gap_ok, j_after, j_noise, explained, settings)
     shrink = 1.0 - j_after / j_before if j_before > 0 else 0.0
     cell_rows = cell_shrinkage(fr, sim0, current_sim, weights, settings.level)
@@ -635,7 +635,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         top_cells = []
         if c.sim is not None:
             cs = cell_shrinkage(fr, sim0, c.sim, weights, settings.level)
-            cs = cs[cs["regime"] != C.ALL].sort_values("shrinkage", ascending=False).head(3)
+            cs = cs[cs["regime"] != cells.ALL].sort_values("shrinkage", ascending=False).head(3)
             top_cells = cs[["channel", "regime", "shrinkage", "ci_low", "ci_high"]].to_dict(
                 "records")
         candidates.append({"rank": rank, "effect": c.effect, "units": e.units,
@@ -653,7 +653,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         "window": {"start": str(fr.time[0]), "end": str(fr.time[-1]),
                    "split_time": str(ctx.split_time), "hours": len(fr.time)},
         "gap_map": gap_map.to_dict("records"),
-        "channels": C.decomposition(fr, sim0, fr.rows("all")).to_dict("records"),
+        "channels": cells.decomposition(fr, sim0, fr.rows("all")).to_dict("records"),
         "input_tracking": input_tracking(ctx, base),
         "noise": {"sd": noise, "J_noise": j_noise,
                   "gap_exceeds_noise": bool(gap_ok),
@@ -675,7 +675,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         "shrinkage": {"channels": [{"channel": c,
                                     "rmse_before": ch_before[f"rmse_{c.split('_')[0]}"],
                                     "rmse_after": ch_after[f"rmse_{c.split('_')[0]}"]}
-                                   for c in C.J_CHANNELS],
+                                   for c in cells.J_CHANNELS],
                       "cells": cell_rows.to_dict("records")},
         "settings": {**asdict(settings), "effects": list(settings.effects),
                      "noise_model": "AR(1), see glaudit.gap.noise",

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from glaudit.gap import cells as C
+from glaudit.gap import cells
 from glaudit.gap.effects import Effect
 from glaudit.gap.noise import PHI
 
@@ -86,15 +86,15 @@ class MaxT:
 def _j(parts: list) -> np.ndarray:
     """J from per-channel (sse, count); a channel with no valid hour counts 0."""
     total = 0.0
-    for c, (sse, n) in zip(C.J_CHANNELS, parts):
+    for c, (sse, n) in zip(cells.J_CHANNELS, parts):
         if n > 0:
-            total = total + np.sqrt(np.maximum(sse, 0.0) / n) / C.SCALES[c]
+            total = total + np.sqrt(np.maximum(sse, 0.0) / n) / cells.SCALES[c]
     return total
 
 
-def max_t(fr: C.Frame, sim0: dict, grids: dict, sd: dict, *, draws: int, seed: int,
+def max_t(fr: cells.Frame, sim0: dict, grids: dict, sd: dict, *, draws: int, seed: int,
           alpha: float, phi: float = PHI) -> MaxT:
-    """Run the test. ``grids``: effect -> list of simulations (:func:`C.simulated` dicts, None
+    """Run the test. ``grids``: effect -> list of simulations (:func:`cells.simulated` dicts, None
     where the replay failed) at :func:`magnitude_grid`; ``sd``: noise standard deviation per J
     channel (channel units)."""
     rng = np.random.default_rng(seed)
@@ -107,7 +107,7 @@ def max_t(fr: C.Frame, sim0: dict, grids: dict, sd: dict, *, draws: int, seed: i
     null = {"scoring": [], "heldout": []}   # per half and channel: (sse, count) of each row
     log = {"scoring": [], "heldout": []}
     null0, log0 = [], []                     # held out, before any effect
-    for c in C.J_CHANNELS:
+    for c in cells.J_CHANNELS:
         base = fr.valid[c] & np.isfinite(sim0[c])
         delta = np.zeros((len(rows), n))
         bad = np.zeros(len(rows), bool)

@@ -26,7 +26,7 @@ import pandas as pd
 
 from glaudit import provenance, runcache
 from glaudit.data.contract import Context
-from glaudit.gap import cells as C
+from glaudit.gap import cells
 from glaudit.gap import effects as E
 from glaudit.gap.diagnose import PENALTY, Settings, diagnose, evaluate, fingerprint
 
@@ -98,7 +98,7 @@ def diagnose_window(ctx: Context, settings: Settings = Settings(), *, cache: Pat
 
 
 def _hourly_weather_mean(ctx: Context, column: str) -> float:
-    return float(np.nanmean(C.hourly_weather(ctx, column)))
+    return float(np.nanmean(cells.hourly_weather(ctx, column)))
 
 
 def window_row(ctx: Context, diag: dict) -> dict:
@@ -109,11 +109,11 @@ def window_row(ctx: Context, diag: dict) -> dict:
     source, team = ctx.id.split("/")[:2]
     lamp = ctx.actions["lamp"].to_numpy(float) if "lamp" in ctx.actions else np.array([np.nan])
     t_air_bias = next((c["bias"] for c in diag["gap_map"]
-                       if c["channel"] == "t_air" and c["regime"] == C.ALL), np.nan)
+                       if c["channel"] == "t_air" and c["regime"] == cells.ALL), np.nan)
     return {"context": ctx.id, "source": source, "team": team,
             "start": diag["window"]["start"], "t_out_mean": _hourly_weather_mean(ctx, "t_out"),
             "radiation_mean": _hourly_weather_mean(ctx, "radiation"),
-            "lamp_hours_per_day": float(np.nansum(lamp >= C.LAMP_ON)) / (len(lamp) / 24),
+            "lamp_hours_per_day": float(np.nansum(lamp >= cells.LAMP_ON)) / (len(lamp) / 24),
             "inputs": "heating not logged (boiler off)" if heating else "reproduced",
             "pipe_rmse": pipe[0]["rmse"] if pipe else np.nan,
             "t_air_bias": t_air_bias,
@@ -136,7 +136,7 @@ def pooled_gap_map(rows: pd.DataFrame, diags: dict) -> pd.DataFrame:
     rank the cell first."""
     recs = []
     for _, r in rows[rows["inputs"] == "reproduced"].iterrows():
-        gm = [c for c in diags[r["context"]]["gap_map"] if c["regime"] != C.ALL]
+        gm = [c for c in diags[r["context"]]["gap_map"] if c["regime"] != cells.ALL]
         first = max(gm, key=lambda c: c["share"]) if gm else None
         for c in gm:
             recs.append({"source": r["source"], "context": r["context"], "channel": c["channel"],
@@ -177,11 +177,11 @@ def run(store, spec: SeasonSpec = SeasonSpec(), settings: Settings = Settings(),
 
 
 # ----------------------------------------------------------------- transfer across windows
-def _mean_j(contexts: list[Context], frames: list[C.Frame], values: dict, half: str) -> float:
+def _mean_j(contexts: list[Context], frames: list[cells.Frame], values: dict, half: str) -> float:
     js = []
     for ctx, fr in zip(contexts, frames):
         res = evaluate(ctx, fingerprint(ctx), values)
-        j = C.objective(fr, C.simulated(res.hourly), half)["J"] if res.ok else PENALTY
+        j = cells.objective(fr, cells.simulated(res.hourly), half)["J"] if res.ok else PENALTY
         js.append(j if np.isfinite(j) else PENALTY)
     return float(np.mean(js))
 
@@ -193,7 +193,7 @@ def joint_fit(contexts: list[Context], effects: list[str], settings: Settings = 
     its default when that is no worse)."""
     from scipy.optimize import minimize_scalar
 
-    frames = [C.frame(c, settings.block_hours) for c in contexts]
+    frames = [cells.frame(c, settings.block_hours) for c in contexts]
     values = {n: E.get(n).default for n in effects}
     for _ in range(sweeps):
         for n in effects:
@@ -213,7 +213,7 @@ def joint_fit(contexts: list[Context], effects: list[str], settings: Settings = 
 
 def heldout_shrinkage(ctx: Context, values: dict, settings: Settings = Settings()) -> dict:
     """Held-out J of one window before and after ``values``, and the shrinkage."""
-    fr = C.frame(ctx, settings.block_hours)
+    fr = cells.frame(ctx, settings.block_hours)
     before = _mean_j([ctx], [fr], {}, "heldout")
     after = _mean_j([ctx], [fr], values, "heldout")
     return {"J_before": before, "J_after": after, "shrinkage": 1.0 - after / before}
