@@ -516,7 +516,7 @@ def read_trace(path) -> pd.DataFrame:
     """
     from pathlib import Path
 
-    from glaudit.data.validate import check_frame
+    from glaudit.data.validate import check_co2_ppm, check_frame
     from glaudit.errors import DataError
 
     import io
@@ -559,13 +559,7 @@ def read_trace(path) -> pd.DataFrame:
         df[k] = num.astype(float)
     check_frame(df, "indoor", path)
     check_frame(df, "weather", path)
-    from glaudit.data.validate import MIN_CO2_MEDIAN
-
-    if df["co2_air"].median() < MIN_CO2_MEDIAN:
-        raise DataError(path, f"implausible units — the median is {df['co2_air'].median():g}, "
-                        "below any air's CO2 in ppm: this looks like percent by volume "
-                        "(multiply by 10000) or a fraction (by 1e6)", column="co2_air", row=2,
-                        value=float(df["co2_air"].iloc[0]))
+    check_co2_ppm(df, "co2_air", path)
     return df
 
 

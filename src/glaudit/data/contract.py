@@ -395,9 +395,8 @@ def _check_iso(raw: pd.Series, path: Path, column: str = "time") -> None:
                         value=None if pd.isna(raw.iloc[i]) else raw.iloc[i])
 
 
-def _check_columns(path: Path) -> None:
+def _check_columns(path: Path, text: str) -> None:
     """The raw header names only columns the contract knows (no blank or unnamed one)."""
-    text = csvio.read_text(path, max_bytes=MAX_FILE_BYTES)
     csvio.check_separator(text, path)
     names = csvio.raw_header(text)
     for k, name in enumerate(names, start=1):
@@ -418,9 +417,10 @@ def _last_field_empty(text: str) -> bool:
 
 
 def _read_contract_csv(path: Path, required: tuple[str, ...]) -> pd.DataFrame:
-    _check_columns(path)
+    text = csvio.read_text(path, max_bytes=MAX_FILE_BYTES)
+    _check_columns(path, text)
     df = csvio.read_csv_checked(path, required=("time", *required), text_columns=["time", "valid"],
-                                numeric=None, max_bytes=MAX_FILE_BYTES)
+                                numeric=None, text=text)
     bool_cols = [c for c in df.columns if c == "valid"]
     _check_iso(df["time"], path)
     t = csvio.text_to_time(df["time"], path, "time")

@@ -125,16 +125,18 @@ def read_csv_checked(path: str | Path, *, required: Iterable[str] = (),
                      numeric: Iterable[str] | None = None, text_columns: Iterable[str] = (),
                      rename: Mapping[str, str] | None = None, sep: str = ",",
                      check_fields: bool = True, all_text: bool = False,
-                     max_bytes: int | None = None) -> pd.DataFrame:
+                     max_bytes: int | None = None, text: str | None = None) -> pd.DataFrame:
     """Read a CSV as strings, then convert numeric columns strictly.
 
     ``required`` names (after stripping header spaces, before ``rename``) must be present; a
     name written twice in the header is refused. ``numeric``: columns to convert (default:
     every column not in ``text_columns``); a cell that is neither a number nor a missing-value
-    marker raises, naming the column, line and value. ``max_bytes``: see :func:`read_text`.
+    marker raises, naming the column, line and value. ``max_bytes``: see :func:`read_text`;
+    ``text``: the file's text when the caller has read it already (it is not read again).
     """
     path = Path(path)
-    text = read_text(path, max_bytes=max_bytes)
+    if text is None:
+        text = read_text(path, max_bytes=max_bytes)
     check_separator(text, path, sep)
     check_header(text, path, sep)
     if check_fields:

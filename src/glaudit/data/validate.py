@@ -196,13 +196,8 @@ def check_signatures(ctx, directory: Path) -> None:
                                 f"percent (multiply {' and '.join(cols)} by 100)", column=c,
                                 row=line_of(frame, i), value=top)
         for c in ("co2_air", "co2_out", "co2_sp"):
-            if c in frame and frame[c].notna().any() and frame[c].median() < MIN_CO2_MEDIAN:
-                i = int(frame[c].notna().to_numpy().argmax())
-                raise DataError(path, f"implausible units — the median is {frame[c].median():g}, "
-                                "below any air's CO2 in ppm: this looks like percent by volume "
-                                "(multiply by 10000) or a fraction (by 1e6)", column=c,
-                                row=line_of(frame, i),
-                                value=float(frame[c].iloc[i]))
+            if c in frame:
+                check_co2_ppm(frame, c, path)
     w = ctx.weather
     span = w["time"].iloc[-1] - w["time"].iloc[0]
     peak = float(w["radiation"].max())
@@ -239,6 +234,18 @@ def check_signatures(ctx, directory: Path) -> None:
                             "warmer than the greenhouse over the dark hours: this looks like °F "
                             "(the contract wants °C: (°F − 32) / 1.8), or t_out and t_air swapped",
                             column="t_out", value=float(dark["t_out"].median()))
+
+
+def check_co2_ppm(frame: pd.DataFrame, column: str, path: str | Path) -> None:
+    """Refuse a CO2 column whose median lies below :data:`MIN_CO2_MEDIAN`: percent by volume
+    or a fraction, not ppm."""
+    v = frame[column]
+    if v.notna().any() and v.median() < MIN_CO2_MEDIAN:
+        i = int(v.notna().to_numpy().argmax())
+        raise DataError(path, f"implausible units — the median is {v.median():g}, below any "
+                        "air's CO2 in ppm: this looks like percent by volume (multiply by "
+                        "10000) or a fraction (by 1e6)", column=column, row=line_of(frame, i),
+                        value=float(v.iloc[i]))
 
 
 def check_context(ctx, directory: str | Path) -> None:
