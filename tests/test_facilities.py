@@ -23,10 +23,10 @@ def test_every_documented_fact_names_its_source_and_a_fact_without_one_is_refuse
 
 
 def test_a_named_team_overrides_its_sources_general_row():
-    rows = F._for_team(F.documented(), "agc3-exp1", "Reference")
+    rows = F.for_team(F.documented(), "agc3-exp1", "Reference")
     par = rows[rows["fact"] == "lamp_par_documented"]
     assert list(par["value"]) == ["150"]
-    other = F._for_team(F.documented(), "agc3-exp1", "Koala")
+    other = F.for_team(F.documented(), "agc3-exp1", "Koala")
     assert list(other[other["fact"] == "lamp_par_documented"]["value"]) == ["270"]
 
 

@@ -29,8 +29,8 @@ def test_effects_json_lists_the_fixed_fields(capsys):
     records = json.loads(capsys.readouterr().out)
     assert [r["name"] for r in records] == list(E.EFFECTS)
     for r in records:
-        assert {"name", "description", "units", "low", "high", "default"} <= set(r)
-        assert r["low"] <= r["default"] <= r["high"]
+        assert {"name", "description", "units", "low", "high", "default", "source"} <= set(r)
+        assert r["low"] <= r["default"] <= r["high"] and r["source"].strip()
 
 
 def test_unknown_effect_and_out_of_range_are_config_errors():
@@ -96,7 +96,7 @@ def test_twin_without_noise_is_the_replay(ctx):
 
 def test_twin_diagnose_round_trip_names_the_withheld_effect(tmp_path, capsys):
     twin_dir, out = tmp_path / "twin", tmp_path / "diag"
-    assert main(["twin", "--context", CID, "--effect", "sensor_offset_t=1.5", "--seed", "4",
+    assert main(["twin", "--context", CID, "--effect", "sensor_offset_t=0.8", "--seed", "4",
                  "--out", str(twin_dir)]) == 0
     assert {p.name for p in twin_dir.iterdir()} == {".glaudit-output", "weather.csv",
                                                     "actions.csv", "indoor.csv",
@@ -109,7 +109,8 @@ def test_twin_diagnose_round_trip_names_the_withheld_effect(tmp_path, capsys):
     assert d["verdict"]["ambiguous"] == [] and d["verdict"]["aliases"] == []
     assert all(not a["alias"] and a["relative_distance"] > d["settings"]["alias_ratio"]
                for a in d["identifiability"])
-    assert d["selected"][0]["magnitude"] == pytest.approx(1.5, rel=0.2)
+    assert d["selected"][0]["magnitude"] == pytest.approx(0.8, rel=0.2)
+    assert d["selected"][0]["at_bound"] is None and d["verdict"]["beyond_bounds"] == []
     assert d["heldout_J"]["after"] < d["heldout_J"]["before"]
     assert d["candidates"][0]["supported"] and not any(c["supported"] for c in d["candidates"][1:]
                                                         if c["effect"] not in
@@ -132,7 +133,7 @@ def test_diagnosis_is_deterministic_with_a_seed(ctx):
     from glaudit.gap.diagnose import Settings, diagnose
     from glaudit.gap.twin import make_twin
 
-    twin, _ = make_twin(ctx, {"sensor_offset_rh": -5.0}, seed=2)
+    twin, _ = make_twin(ctx, {"sensor_offset_rh": -3.5}, seed=2)
     s = Settings(effects=("sensor_offset_rh", "sensor_offset_co2", "sensor_lag_rh"), n_jobs=1,
                  seed=7)
     a, b = diagnose(twin, s, progress=False), diagnose(twin, s, progress=False)
@@ -344,6 +345,24 @@ def test_verdict_names_an_effect_that_leaves_noise_or_removes_most_of_the_gap():
     assert name_verdict(sel, True, 0.30, 0.1, 0.49, s) == "unexplained"   # half is left
     assert name_verdict({}, True, 0.3, 0.1, 0.0, s) == "unexplained"
     assert name_verdict({}, False, 0.11, 0.1, 0.0, s) == "none"
+    # an effect fitted at a bound of its physical range is never the named verdict
+    assert name_verdict(sel, True, 0.14, 0.1, 0.5, s, frozenset({"leakage"})) == "unexplained"
+    # a failed energy closure is an input problem, whatever the selection removes
+    assert name_verdict(sel, True, 0.14, 0.1, 0.5, s, frozenset(),
+                        ("heating_energy",)) == "input_problem"
+
+
+def test_beyond_bounds_says_which_way_the_missing_effect_pushes():
+    from glaudit.gap.diagnose import beyond_bounds
+
+    channels = [{"channel": "t_air", "bias": -2.5}, {"channel": "rh_air", "bias": 12.0}]
+    out = beyond_bounds({"sensor_offset_t": 0.999, "leakage": 1e-4}, channels)
+    assert [b["effect"] for b in out] == ["sensor_offset_t"]
+    b = out[0]
+    assert b["bound"] == "high" and b["limit"] == 1.0
+    assert "above 1 °C" in b["pushes"] and "t_air -2.5 °C" in b["pushes"]
+    assert "cannot reach" in b["pushes"]
+    assert beyond_bounds({"sensor_lag_t": 0.0}, channels) == []  # the default is no bound
 
 
 def _run_refused(args, capsys, *match):

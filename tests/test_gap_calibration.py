@@ -60,11 +60,11 @@ def test_guard_breakdown_names_the_effect_and_context_that_break_the_guard():
 
     ctx = _ctx(hours=6)
     default = GC.evaluate([ctx])
-    t = GC.guard_breakdown([ctx], default, {"sensor_offset_t": -3.0, "outdoor_co2": 10.0})
-    assert list(t.effects) == ["sensor_offset_t", "outdoor_co2", "all together"]
+    t = GC.guard_breakdown([ctx], default, {"pipe_coupling": 0.4, "outdoor_co2": 10.0})
+    assert list(t.effects) == ["pipe_coupling", "outdoor_co2", "all together"]
     by = t.set_index("effects")
-    # this synthetic context is simulated too cold already: a −3 °C offset worsens it past 1 °C
-    assert by.loc["sensor_offset_t", "worst_T_rmse_increase"] > 1.0
-    assert by.loc["sensor_offset_t", "guard_breaking_contexts"] == ctx.id
+    # this synthetic context is simulated too cold already: shorter heating pipes cool it past 1 °C
+    assert by.loc["pipe_coupling", "worst_T_rmse_increase"] > 1.0
+    assert by.loc["pipe_coupling", "guard_breaking_contexts"] == ctx.id
     assert by.loc["outdoor_co2", "guard_breaking_contexts"] == "-"
     assert by.loc["all together", "guard_breaking_contexts"] == ctx.id

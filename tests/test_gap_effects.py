@@ -141,7 +141,7 @@ def test_co2_injection_scales_the_delivered_dose(ctx, base):
 
 
 def test_outdoor_co2_raises_indoor_co2(ctx, base):
-    res = run(ctx, outdoor_co2=200.0)
+    res = run(ctx, outdoor_co2=120.0)
     diff = res.hourly["co2_air"] - base.hourly["co2_air"]
     assert (diff > -1e-6).all() and diff.mean() > 5
 
@@ -184,9 +184,9 @@ def test_crop_co2_uptake_draws_co2_down_in_light(ctx, base):
     assert mean(res, "co2_air", light) < mean(base, "co2_air", light) - 3
 
 
-@pytest.mark.parametrize("name,col,value", [("sensor_offset_t", "t_air", 1.5),
-                                            ("sensor_offset_rh", "rh_air", -6.0),
-                                            ("sensor_offset_co2", "co2_air", 80.0)])
+@pytest.mark.parametrize("name,col,value", [("sensor_offset_t", "t_air", 0.8),
+                                            ("sensor_offset_rh", "rh_air", -4.0),
+                                            ("sensor_offset_co2", "co2_air", 40.0)])
 def test_sensor_offset_shifts_only_its_channel(ctx, base, name, col, value):
     res = R.observe(base, ctx, E.scenario({name: value}).observe)
     for c in ("t_air", "rh_air", "co2_air"):
@@ -205,10 +205,10 @@ def test_sensor_lag_delays_a_step(name, col):
     states = pd.DataFrame({"time": pd.date_range("2020-01-01", periods=n, freq="5min"),
                            "t_air": 20.0, "rh_air": 70.0, "co2_air": 500.0})
     states.loc[10:, col] += 10.0
-    sc = E.scenario({name: 30.0})  # τ = 30 min = 6 steps
+    sc = E.scenario({name: 15.0})  # τ = 15 min = 3 steps
     out = sc.observe[0](states.copy())
     y = out[col].to_numpy() - states[col].iloc[0]
     assert y[9] == pytest.approx(0.0) and 0 < y[10] < 10
-    assert y[16] == pytest.approx(10 * (1 - np.exp(-7 / 6)), rel=1e-9)  # 7 steps after the step
+    assert y[16] == pytest.approx(10 * (1 - np.exp(-7 / 3)), rel=1e-9)  # 7 steps after the step
     others = [c for c in ("t_air", "rh_air", "co2_air") if c != col]
     np.testing.assert_array_equal(out[others].to_numpy(), states[others].to_numpy())

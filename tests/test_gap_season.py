@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from glaudit.gap.record import Diagnosis, Selected, Verdict
 from glaudit.gap.studies import season as S
@@ -67,7 +68,7 @@ def test_transfer_folds_fit_on_other_windows_only():
                          "start": [str(i) for i in range(5)], "inputs": "reproduced"})
     rows.loc[4, "inputs"] = "heating not logged (boiler off)"
     diags = {c: _diagnosis(c, {"leakage": 1e-4}) for c in ids}
-    diags[ids[0]].selected.append(Selected("sensor_offset_t", 1.0, "°C"))
+    diags[ids[0]].selected.append(Selected("sensor_offset_t", 1.0, "°C", None))
     ctxs = {c: c for c in ids}  # stand-ins: the folds only pass them on
     tasks = S.transfer_tasks(ctxs, rows, diags, max_folds=3)
     assert len(tasks) == 3
@@ -93,9 +94,33 @@ def test_empty_summaries_keep_their_columns(tmp_path):
         assert list(pd.read_csv(tmp_path / "t.csv").columns) == list(df.columns)
 
 
+def test_facility_table_gives_medians_with_cis_under_each_input():
+    ids = [f"agc2/Reference/d{d:03d}/impute" for d in range(1, 8)]
+    rows = pd.DataFrame({"context": ids, "source": "agc2", "inputs": "reproduced"})
+    rows.loc[6, "inputs"] = "heating not logged (boiler off)"
+    diags = {}
+    for k, cid in enumerate(ids):
+        d = _diagnosis(cid, j_before=2.0 + 0.1 * k)
+        d.heldout_J["after"] = 1.0
+        d.inputs = {"mode": "grounded", "baseline": {"heldout_J": 4.0, "bias": {"t_air": -3.0}}}
+        d.channels = [{"channel": "t_air", "bias": -1.0 - 0.1 * k}]
+        d.shrinkage = {"channels": [{"channel": "t_air", "rmse_before": 2.0, "rmse_after": 1.0}]}
+        diags[cid] = d
+    t = S.facility_table(rows, diags).set_index(["quantity", "channel"])
+    j = t.loc[("J", "all")]
+    assert j.windows == 6 and j.gl_gym == 4.0 and j.after_effects == 1.0
+    assert j.grounded == pytest.approx(2.25) and j.grounded_ci_low < 2.25 < j.grounded_ci_high
+    assert t.loc[("J_reduction", "all")].after_effects == pytest.approx(0.75)
+    assert t.loc[("bias", "t_air")].gl_gym == -3.0
+    assert t.loc[("bias", "t_air")].grounded == pytest.approx(-1.25)
+    assert np.isnan(t.loc[("bias", "rh_air")].grounded)  # not in these records: NaN, not 0
+    m, lo, hi = S.median_ci([1.0, 2.0])
+    assert m == 1.5 and np.isnan(lo) and np.isnan(hi)  # too few windows for a CI
+
+
 def _diagnosis(cid: str, selected: dict | None = None, j_before: float = 1.0) -> Diagnosis:
     """A diagnosis record with only what these tests read filled in."""
-    return Diagnosis(cid, {}, [], [], [], {}, [],
-                     [Selected(k, v, "-") for k, v in (selected or {}).items()], "", None,
-                     Verdict("none", {}, 0.0, 0.0, [], []), [],
+    return Diagnosis(cid, {}, {"mode": "gl-gym", "baseline": None}, [], [], [], {}, [],
+                     [Selected(k, v, "-", None) for k, v in (selected or {}).items()], "", None,
+                     Verdict("none", {}, 0.0, 0.0, [], [], [], []), [],
                      {"before": j_before, "after": j_before}, {}, {}, 0, "commit", {})

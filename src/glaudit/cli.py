@@ -170,14 +170,15 @@ def cmd_effects(a) -> int:
 
     records = [e.record() for e in EFFECTS.values()]
     if a.json:
-        keys = ("name", "description", "units", "low", "high", "default")
-        print(json.dumps([{k: r[k] for k in keys} | {"kind": r["kind"]} for r in records],
-                         indent=1))
+        keys = ("name", "description", "units", "low", "high", "default", "kind", "source")
+        print(json.dumps([{k: r[k] for k in keys} for r in records], indent=1))
         return 0
     print(f"{'effect':22} {'kind':6} {'default':>10} {'low':>10} {'high':>10}  units / description")
     for r in records:
         print(f"{r['name']:22} {r['kind']:6} {r['default']:>10.4g} {r['low']:>10.4g} "
               f"{r['high']:>10.4g}  {r['units']}: {r['description']}")
+        if a.sources:
+            print(f"{'':22} range: {r['source']}")
     return 0
 
 
@@ -288,6 +289,8 @@ def cmd_twin(a) -> int:
 
 def cmd_diagnose(a) -> int:
     from glaudit.data.contract import read_context_dir
+    from glaudit.data.grounding import with_inputs
+    from glaudit.data.store import open_store
     from glaudit.gap import output
     from glaudit.gap.diagnose import Settings, diagnose
     from glaudit.gap.effects import names
@@ -298,8 +301,11 @@ def cmd_diagnose(a) -> int:
                            protect=_source(a))
     if a.data:
         ctx, source, inputs = read_context_dir(a.data), a.data, [a.data]
+        ctx = with_inputs(ctx, a.inputs)
     else:
         ctx, source, inputs = _load_one_context(a), None, []
+        ctx = with_inputs(ctx, a.inputs, open_store(a.source) if a.inputs == "grounded"
+                          else None)
     if a.scheduler:
         from glaudit.executor import SCHEDULER_ENV
         os.environ[SCHEDULER_ENV] = a.scheduler
@@ -318,8 +324,23 @@ def print_diagnosis(name: str, diag) -> None:
     print(f"{name}: verdict {v.effect}; gap largest in {where['channel']} / "
           f"{where['regime']}; held-out J {held['before']:.3f} -> {held['after']:.3f} "
           f"(shrinkage {v.shrinkage:.1%})")
+    inputs = diag.inputs
+    print(f"  replay inputs: {inputs['mode']} (lamp power {inputs['lamp_power_W_m2']:.4g} W m-2, "
+          f"{inputs['lamp_power_basis']}; grow pipe "
+          f"{'prescribed' if inputs['grow_pipe_prescribed'] else 'not prescribed'}; rail-pipe "
+          f"length {inputs['pipe_length_basis']})")
+    base = inputs.get("baseline") or {}
+    if base.get("heldout_J") is not None:
+        print(f"  under gl-gym inputs the held-out J before any effect is {base['heldout_J']:.3f}")
+    for r in diag.input_tracking:
+        if "relative_error" in r:
+            print(f"  energy closure {r['input']}: replayed {r['relative_error']:+.1%} of logged "
+                  f"over {r['n']} days" + ("" if r["closure_ok"] else " (an input problem)"))
     for s in diag.selected:
-        print(f"  selected {s.effect} = {s.magnitude:.4g} {s.units}")
+        bound = f" (at its {s.at_bound} bound)" if s.at_bound else ""
+        print(f"  selected {s.effect} = {s.magnitude:.4g} {s.units}{bound}")
+    for b in v.beyond_bounds:
+        print(f"  beyond the library: {b['pushes']}")
     noise, st = diag.noise, diag.settings
     if not noise["gap_exceeds_noise"]:
         top = diag.candidates[0]
@@ -426,7 +447,9 @@ def _result_commands(sub) -> None:
     """effects, facilities, claims, report."""
     ef = sub.add_parser("effects", help="the registry of named unmodelled effects")
     ef.add_argument("--json", action="store_true", help="list of {name, description, units, "
-                    "low, high, default}")
+                    "low, high, default, kind, source}")
+    ef.add_argument("--sources", action="store_true", help="say where each prior range "
+                    "comes from")
     ef.set_defaults(func=cmd_effects)
 
     fa = sub.add_parser("facilities", help="the AGC compartments' facility facts (areas, "
@@ -478,6 +501,10 @@ def _gap_commands(sub) -> None:
     which.add_argument("--data", metavar="DIR", help="a contract directory (your own logs, "
                        "or a twin)")
     dg.add_argument("--effects", default="all", metavar="all|NAME,...")
+    dg.add_argument("--inputs", choices=["gl-gym", "grounded"], default="gl-gym",
+                    help="the replay's inputs: gl-gym (the preprint's replay; twins are made "
+                    "with it) or grounded (the lamp power, both heating circuits and the "
+                    "heating energy the log measured; see glaudit.data.grounding)")
     dg.add_argument("--seed", type=_seed, default=0, help="bootstrap seed (0 or more)")
     dg.add_argument("--n-jobs", type=_positive, default=None,
                     help="parallel workers (default: cores)")

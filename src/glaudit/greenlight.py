@@ -55,11 +55,27 @@ TABLE: dict[int, Parameter] = {p.index: p for p in [
     Parameter(107, "lPipe", "heating-pipe length per floor area", "m m-2"),
     Parameter(129, "j25LeafMax", "maximum electron transport rate at 25 °C", "umol m-2 s-1"),
     Parameter(186, "etaLampCool", "share of lamp power removed by lamp cooling", "-"),
+    # the grow-pipe circuit (set by the grounded inputs, glaudit.grounding)
+    Parameter(165, "epsGroPipe", "FIR emission coefficient of the grow pipes", "-"),
+    Parameter(166, "lGroPipe", "grow-pipe length per floor area", "m m-2"),
+    Parameter(167, "phiGroPipeE", "external diameter of the grow pipes", "m"),
+    Parameter(171, "capGroPipe", "heat capacity of the grow pipes", "J m-2 K-1"),
+    Parameter(104, "epsPipe", "FIR emission coefficient of the heating (rail) pipes", "-"),
     # read by the rule-fidelity features (PAR at the canopy from sun and lamps)
     Parameter(6, "etaGlobPar", "ratio of PAR in global radiation", "-"),
     Parameter(140, "parJtoUmolSun", "sunlight PAR energy to photon flux", "umol J-1"),
     Parameter(174, "etaLampPar", "PAR efficiency of the lamps", "-"),
     Parameter(187, "zetaLampPar", "lamp PAR energy to photon flux", "umol J-1"),
+    # the lamp type (set by the grounded inputs: LAMP_TYPES)
+    Parameter(175, "etaLampNir", "NIR efficiency of the lamps", "-"),
+    Parameter(176, "tauLampPar", "PAR transmission of the lamp layer", "-"),
+    Parameter(177, "tauLampNir", "NIR transmission of the lamp layer", "-"),
+    Parameter(178, "tauLampFir", "FIR transmission of the lamp layer", "-"),
+    Parameter(181, "aLamp", "lamp surface per floor area", "m2 m-2"),
+    Parameter(182, "epsLampTop", "FIR emission coefficient of the lamps' top side", "-"),
+    Parameter(183, "epsLampBottom", "FIR emission coefficient of the lamps' bottom side", "-"),
+    Parameter(184, "capLamp", "heat capacity of the lamps", "J m-2 K-1"),
+    Parameter(185, "cHecLampAir", "lamp-air heat exchange coefficient", "W m-2 K-1"),
     # constants and derived parameters of the rules in :func:`parameter_vector`
     Parameter(12, "rhoSteel", "density of steel", "kg m-3"),
     Parameter(13, "rhoWater", "density of water", "kg m-3"),
@@ -83,6 +99,25 @@ BY_NAME = {p.name: i for i, p in TABLE.items()}
 #: The same as attributes: ``ix.aFlr`` is 46.
 ix = SimpleNamespace(**BY_NAME)
 
+
+#: GreenLight's lamp types (parameter name -> value): what the grounded inputs set for a
+#: facility's documented lamps (``data/facilities.csv``, fact ``lamps``), the lamp power apart
+#: (it is logged). gl-gym 0.3.2 ships an LED whose cooling removes 63 % of its power
+#: (etaLampCool 0.63).
+LAMP_TYPES = {
+    # Katzin et al. (2020) Biosyst. Eng. 194:61-81, Table 1 (GreenLight's HPS lamp; the
+    # file lamp_hps_katzin_2020.json of github.com/davkat1/GreenLight): no lamp cooling
+    "HPS": {"etaLampPar": 0.36, "etaLampNir": 0.22, "tauLampPar": 0.97, "tauLampNir": 0.97,
+            "tauLampFir": 0.97, "aLamp": 0.03, "epsLampTop": 0.1, "epsLampBottom": 0.9,
+            "capLamp": 100.0, "cHecLampAir": 0.09, "zetaLampPar": 5.0, "etaLampCool": 0.0},
+    # GreenLight's LED setting (Katzin et al. 2020): gl-gym's LED without lamp cooling
+    # (setDefaultLampParams 'led' sets etaLampCool 0; the AGC documents no lamp cooling)
+    "LED": {"etaLampCool": 0.0},
+}
+#: The facility's documented lamps (data/facilities.csv) -> the lamp type replayed: where HPS
+#: and LED share a compartment (AGC2) and one lamp is all GreenLight has, the HPS lamp (the
+#: status logged is the HPS one; the LED's power enters through the daily lamp power).
+LAMP_TYPE_OF = {"HPS": "HPS", "HPS and LED": "HPS", "LED": "LED"}
 
 #: GreenLight's capacities per floor area: pBoil = BOILER_PER_FLOOR × aFlr (W m-2) and
 #: phiExtCo2 = CO2_SUPPLY_PER_FLOOR × aFlr (mg m-2 s-1), the rule every replay applies when a

@@ -61,6 +61,7 @@ import pandas as pd
 
 from glaudit import greenlight as GL
 from glaudit import integrate, interrupt, physics
+from glaudit.data import grounding
 from glaudit.data.contract import HALVES, Context
 from glaudit.errors import ConfigError, DataError
 
@@ -121,6 +122,8 @@ def control_inputs(ctx: Context, p: np.ndarray) -> pd.DataFrame:
     out["vent"] = (a[vents].mean(axis=1) / 100 if vents else 0.0)
     for src, dst in (("scr_energy", "thscr"), ("scr_blackout", "blscr"), ("lamp", "lamp")):
         out[dst] = a[src] / 100 if src in a and a[src].notna().any() else 0.0
+    if grounding.mode(ctx) == "grounded":  # the day's lamp power (see glaudit.data.grounding)
+        out["lamp"] = out["lamp"] * grounding.lamp_scale(ctx, grid)
     cap = GL.co2_capacity_kg_m2_h(p)  # kg m-2 h-1 at full valve
     out["co2_sp_target"] = np.nan
     if "co2_dos" in a and a["co2_dos"].notna().any():
@@ -134,6 +137,11 @@ def control_inputs(ctx: Context, p: np.ndarray) -> pd.DataFrame:
     out[cols] = out[cols].fillna(0.0).clip(0.0, 1.0)
     out["t_pipe_target"] = a["t_pipe"] if "t_pipe" in a else np.nan
     out["t_heat_target"] = a["t_heat_sp"] if "t_heat_sp" in a else np.nan
+    out["t_pipe_grow_target"] = np.nan
+    if grounding.mode(ctx) == "grounded":  # each circuit by itself (see glaudit.data.grounding)
+        for col, dst in (("t_pipe_low", "t_pipe_target"), ("t_pipe_grow", "t_pipe_grow_target")):
+            if col in a and a[col].notna().any():
+                out[dst] = a[col]
     return out
 
 
@@ -172,10 +180,13 @@ def pipe_boiler_function():
 
 def _logged_controls(x, uo, tg, d, p):
     """The step's start state and its six GreenLight controls (SX): the pipe prescription (or,
-    without a logged pipe, the heating-setpoint rule) and the CO2 setpoint proxy computed from
-    the state at the step's start, the other logged actions held."""
+    without a logged pipe, the heating-setpoint rule), the grow pipe's prescription under
+    grounded inputs (state 19 set to the logged grow-pipe temperature) and the CO2 setpoint
+    proxy computed from the state at the step's start, the other logged actions held."""
     import casadi as ca
 
+    grow = tg[6] > 0.5
+    x = ca.if_else(grow, ca.vertcat(x[:19], tg[5], x[20:]), x)
     xr, boil_pipe = pipe_boiler(x, uo, tg, d, p)
     boil_air = ca.fmin(1, ca.fmax(0, HEAT_SP_GAIN * (tg[1] - x[2])))
     prescribed = tg[2] > 0.5
@@ -187,8 +198,18 @@ def _logged_controls(x, uo, tg, d, p):
     return x0, ca.vertcat(boil, co2, uo[1:])
 
 
+def grow_pipe_heat(x0, u, d, p):
+    """The heat the grow pipes give off at the step's start, W m-2 (to the air by convection
+    and to the canopy by radiation: −capGroPipe · dT_grow/dt, GreenLight having no boiler
+    input into the grow circuit). SX."""
+    from gl_gym.models.GreenLight.ode import ODE
+
+    return -ODE(x0, u, d, p)[19] * p[GL.ix.capGroPipe]
+
+
 #: Rows of the per-step target matrix (see :func:`_prepare`).
-TARGET_ROWS = ("pipe", "heat_sp", "pipe_prescribed", "co2_sp", "use_co2_sp")
+TARGET_ROWS = ("pipe", "heat_sp", "pipe_prescribed", "co2_sp", "use_co2_sp", "pipe_grow",
+               "grow_prescribed")
 
 
 @lru_cache(maxsize=4)
@@ -212,7 +233,8 @@ def _step_function(method: str = DEFAULT_METHOD, dt: float = STEP_S):
     else:
         F = integrate.cvodes(dt)
     xn = F(x0=x0, u=u, p=ca.vertcat(d, p))["xf"]
-    return ca.Function("G", [x, uo, tg, d, p], [xn, u[:2]])
+    q_grow = ca.if_else(tg[6] > 0.5, grow_pipe_heat(x0, u, d, p), 0)
+    return ca.Function("G", [x, uo, tg, d, p], [xn, ca.vertcat(u[:2], q_grow)])
 
 
 @lru_cache(maxsize=16)
@@ -252,7 +274,8 @@ class ReplayResult:
     context: str
     ok: bool
     error: str = ""
-    states: pd.DataFrame | None = None  # 5-min: t_air, rh_air, co2_air, vp_air, t_pipe, u_boil, u_co2
+    #: 5-min: t_air, rh_air, co2_air, vp_air, t_pipe (°C), u_boil, u_co2 (-), q_grow (W m-2)
+    states: pd.DataFrame | None = None
     hourly: pd.DataFrame | None = None
     meta: dict = field(default_factory=dict)
 
@@ -301,9 +324,10 @@ def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario,
     ``shared`` (a dict kept across the candidates of one context) holds the weather matrix and
     the control table, which depend on a candidate only through its CO2 capacity."""
     shared = {} if shared is None else shared
-    p_controls = GL.parameter_vector(overrides)
-    p = GL.parameter_vector({**dict(overrides or {}), **scenario.params}) if scenario.params \
-        else p_controls
+    grounded = grounding.parameters(ctx)
+    p_controls = GL.parameter_vector({**grounded, **dict(overrides or {})})
+    p = GL.parameter_vector({**grounded, **dict(overrides or {}), **scenario.params}) \
+        if scenario.params else p_controls
     try:
         if "weather" not in shared:
             shared["weather"] = weather_matrix(ctx)
@@ -327,6 +351,9 @@ def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario,
         targets[1] = u["t_heat_target"].ffill().bfill().to_numpy()
     else:
         targets[1] = -100.0  # no heating information: boiler stays off
+    if u["t_pipe_grow_target"].notna().any():
+        targets[5] = u["t_pipe_grow_target"].ffill().bfill().to_numpy()
+        targets[6] = 1.0
     use_sp = u["co2_sp_target"].notna().any()
     if use_sp:
         targets[3] = u["co2_sp_target"].ffill().bfill().to_numpy()
@@ -335,7 +362,10 @@ def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario,
     meta = {"boiler_mode": "pipe prescribed" if use_pipe else "heating setpoint" if heating_logged
             else "off (no pipe temperature or heating setpoint logged)",
             "co2_mode": "setpoint tracking" if use_sp else "logged dosing",
-            "co2_capacity_kg_m2_h": float(GL.co2_capacity_kg_m2_h(p))}
+            "co2_capacity_kg_m2_h": float(GL.co2_capacity_kg_m2_h(p)),
+            "inputs": grounding.mode(ctx), "grow_pipe_prescribed": bool(targets[6].any()),
+            "lamp_power_W_m2": float(p[GL.ix.thetaLampMax]),
+            "boiler_W_m2": float(p[GL.ix.pBoil] / p[GL.ix.aFlr])}
     return _Inputs(x0, u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy().T, targets, d,
                    p, meta)
 
@@ -425,7 +455,8 @@ def _result(ctx: Context, inp: _Inputs, out, method: str, fallback: str,
                            "t_air": t_air,
                            "rh_air": np.clip(100 * X[15] / _sat_vp(t_air), 0, 100),
                            "co2_air": mg_to_ppm(t_air, X[0]),
-                           "vp_air": X[15], "t_pipe": X[9], "u_boil": B[0], "u_co2": B[1]})
+                           "vp_air": X[15], "t_pipe": X[9], "u_boil": B[0], "u_co2": B[1],
+                           "q_grow": B[2]})
     meta = {**inp.meta, "method": "cvodes" if fallback else method, "fast_path_failure": fallback}
     return observe(ReplayResult(ctx.id, True, states=states, meta=meta), ctx, scenario.observe)
 

@@ -36,9 +36,9 @@ import pandas as pd
 
 from glaudit.data import csvio
 from glaudit.data.store import DataStore
-from glaudit.data.teams import (SOURCES, co2_setpoint, heating_setpoint, lamp_percent,
-                                missing_teams, on_weather_clock, pipe_temperature, source_teams,
-                                team_data)
+from glaudit.data.teams import (SOURCES, circuit_temperature, co2_setpoint, heating_setpoint,
+                                lamp_percent, missing_teams, on_weather_clock, pipe_temperature,
+                                source_teams, team_data)
 from glaudit.errors import ConfigError, DataError
 from glaudit.safeio import atomic_write_text
 
@@ -47,6 +47,10 @@ WEATHER = {"radiation": "W m-2", "t_out": "°C", "rh_out": "%", "wind_speed": "m
 ACTIONS = {"vent_lee": "% open", "vent_wind": "% open", "scr_energy": "% (closed, 100 = closed)",
            "scr_blackout": "% (closed, 100 = closed)", "lamp": "% on", "co2_dos": "kg m-2 h-1",
            "co2_sp": "ppm", "t_pipe": "°C", "t_heat_sp": "°C"}
+#: Each heating circuit by itself (optional): what the grounded inputs prescribe
+#: (:mod:`glaudit.data.grounding`); ``t_pipe`` stays the one pipe of the preprint's replay (the
+#: hotter circuit). Not used to choose windows.
+CIRCUITS = {"t_pipe_low": "°C (rail circuit)", "t_pipe_grow": "°C (grow circuit)"}
 TARGETS = {"t_air": "°C", "rh_air": "%", "co2_air": "ppm"}
 REQUIRED_WEATHER = ("radiation", "t_out", "rh_out")
 POLICIES = ("impute", "exclude")
@@ -108,6 +112,8 @@ def _replay_tables(store: DataStore, source: str, team: str) -> ReplayTables:
     acts["co2_sp"] = co2_setpoint(g)
     acts["t_pipe"] = pipe_temperature(g)
     acts["t_heat_sp"] = heating_setpoint(g)
+    for c in CIRCUITS:
+        acts[c] = circuit_temperature(g, c)
     for c in TARGETS:
         acts[c] = g[c]
     hourly = (acts.set_index("time").resample("1h", label="left", closed="left").mean()
@@ -210,16 +216,19 @@ class Context:
 
 
 def _apply_policy(h: pd.DataFrame, logged: list[str], policy: str) -> tuple[pd.DataFrame, int]:
-    acts = h[["time", *ACTIONS]].copy()
+    circuits = [c for c in CIRCUITS if c in h and h[c].notna().any()]
+    acts = h[["time", *ACTIONS, *circuits]].copy()
     targets_ok = h[list(TARGETS)].notna().all(axis=1)
     if policy == "impute":
         before = int(acts[logged].isna().sum().sum())
-        filled = acts.set_index("time")[logged].interpolate(method="time", limit_direction="both")
-        acts[logged] = filled.to_numpy()
+        filled = acts.set_index("time")[logged + circuits].interpolate(
+            method="time", limit_direction="both")
+        acts[logged + circuits] = filled.to_numpy()
         acts["valid"] = targets_ok.to_numpy()
         return acts, before
     complete = targets_ok & acts[logged].notna().all(axis=1)
-    acts[logged] = acts[logged].ffill().bfill()  # zero-order hold over excluded rows
+    held = logged + circuits
+    acts[held] = acts[held].ffill().bfill()  # zero-order hold over excluded rows
     acts["valid"] = complete.to_numpy()
     return acts, 0
 
@@ -243,7 +252,8 @@ def make_context(tables: ReplayTables, window: pd.Series, policy: str) -> Contex
             "imputed_action_cells": imputed, "valid_rows": int(actions["valid"].sum()),
             "boiler_support": window["boiler_support"], "co2_support": window["co2_support"],
             "notes": tables.notes,
-            "units": {"weather": WEATHER, "actions": ACTIONS, "indoor": TARGETS}}
+            "units": {"weather": WEATHER, "actions": {**ACTIONS, **CIRCUITS},
+                      "indoor": TARGETS}}
     return Context(cid, tables.crop, w.reset_index(drop=True), actions, indoor, meta)
 
 
@@ -373,7 +383,7 @@ def _read_valid(raw: pd.Series, path: Path) -> pd.Series:
 
 
 #: The columns each contract file may hold, besides ``time``.
-COLUMNS = {"weather.csv": tuple(WEATHER), "actions.csv": (*ACTIONS, "valid"),
+COLUMNS = {"weather.csv": tuple(WEATHER), "actions.csv": (*ACTIONS, *CIRCUITS, "valid"),
            "indoor.csv": tuple(TARGETS)}
 #: The largest contract file read (a season of 5-minute weather is about 10 MiB).
 MAX_FILE_BYTES = 64 * 2**20

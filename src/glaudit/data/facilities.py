@@ -62,7 +62,7 @@ def documented(path: Path = DOCUMENTED) -> pd.DataFrame:
     return df
 
 
-def _for_team(doc: pd.DataFrame, source: str, team: str) -> pd.DataFrame:
+def for_team(doc: pd.DataFrame, source: str, team: str) -> pd.DataFrame:
     """The documented rows that apply to one team: its own, else its source's ``*`` rows."""
     rows = doc[doc["source"] == source]
     own = rows[rows["team"] == team]
@@ -98,8 +98,7 @@ def lamp_power(td) -> dict | None:
     res = td.resources
     if res is None or "date" not in res:
         return None
-    kwh = (res["elec_lamp"] if "elec_lamp" in res else
-           res["elec_high"] + res["elec_low"] if "elec_high" in res else None)
+    kwh, column = _lamp_kwh(res)
     lamp = lamp_percent(td.indoor)
     if kwh is None or lamp.isna().all():
         return None
@@ -110,11 +109,73 @@ def lamp_power(td) -> dict | None:
     if both.empty:
         return None
     value, spread, days = _quartiles(1000.0 * both["kwh"] / both["hours"])
-    column = "Electricity_Lamp" if "elec_lamp" in res else "ElecHigh + ElecLow"
     return {"fact": "lamp_power", "value": value, "unit": "W m-2", "basis": "logs",
             "spread": spread, "days": days,
             "source_of_value": f"daily {column} (kWh m-2 d-1) / hours with a lamp on (5-min "
                                "lamp status), median over days"}
+
+
+def _lamp_kwh(res: pd.DataFrame):
+    """The daily lamp electricity column(s) (kWh m-2 d-1) and their name, or (None, "")."""
+    if "elec_lamp" in res:
+        return res["elec_lamp"], "Electricity_Lamp"
+    if "elec_high" in res and "elec_low" in res:
+        return res["elec_high"] + res["elec_low"], "ElecHigh + ElecLow"
+    return None, ""
+
+
+def _heat_column(res: pd.DataFrame | None) -> str | None:
+    return next((c for c in ("heat_cons", "heat_energy") if res is not None and c in res), None)
+
+
+def daily_energy(td, start: pd.Timestamp, end: pd.Timestamp) -> list[dict]:
+    """The logged daily lamp electricity (kWh m-2 d-1) and heating energy (read as MJ m-2 d-1,
+    :func:`heating_energy_ratio`) of the whole days in [start, end) (local dates); a day or a
+    quantity the team does not log is left out (None)."""
+    res = td.resources
+    if res is None or "date" not in res:
+        return []
+    kwh, _ = _lamp_kwh(res)
+    heat = _heat_column(res)
+    days = pd.DataFrame(index=pd.date_range(start.tz_localize(None).normalize(),
+                                            end.tz_localize(None).normalize(), freq="D",
+                                            inclusive="left"))
+    if kwh is not None:
+        days["lamp_kWh_m2"] = _per_day(res, kwh)
+    if heat is not None:
+        days["heat_MJ_m2"] = _per_day(res, res[heat])
+    out = []
+    for day, row in days.iterrows():
+        rec = {"date": day.strftime("%Y-%m-%d"),
+               "lamp_kWh_m2": _finite(row.get("lamp_kWh_m2")),
+               "heat_MJ_m2": _finite(row.get("heat_MJ_m2"))}
+        if rec["lamp_kWh_m2"] is not None or rec["heat_MJ_m2"] is not None:
+            out.append(rec)
+    return out
+
+
+def daily_lamp_power(td, start: pd.Timestamp, end: pd.Timestamp) -> dict:
+    """date -> the power the lamps drew that day (W m-2: its logged lamp electricity over its
+    hours with a lamp on, 5-min status) for the days in [start, end) with at least
+    :data:`MIN_LAMP_HOURS` lamp hours and a logged electricity."""
+    res = td.resources
+    if res is None or "date" not in res:
+        return {}
+    kwh, _ = _lamp_kwh(res)
+    lamp = lamp_percent(td.indoor)
+    if kwh is None or lamp.isna().all():
+        return {}
+    step_h = td.indoor["time"].diff().median() / pd.Timedelta("1h")
+    hours = (lamp > 0).groupby(_dates(td.indoor["time"])).sum() * step_h
+    both = pd.DataFrame({"kwh": _per_day(res, kwh), "hours": hours}).dropna()
+    both = both[(both["hours"] >= MIN_LAMP_HOURS) & (both.index >= start.tz_localize(None)
+                .normalize()) & (both.index < end.tz_localize(None).normalize())]
+    return {d.strftime("%Y-%m-%d"): float(1000.0 * r["kwh"] / r["hours"])
+            for d, r in both.iterrows()}
+
+
+def _finite(v):
+    return float(v) if v is not None and np.isfinite(v) else None
 
 
 def heating_energy_ratio(td, coefficients: dict) -> dict | None:
@@ -122,8 +183,7 @@ def heating_energy_ratio(td, coefficients: dict) -> dict | None:
     module doc; ``coefficients``: :func:`heat_coefficients`), or None without a heating-energy
     column or pipe temperatures."""
     res = td.resources
-    column = next((c for c in ("heat_cons", "heat_energy") if res is not None and c in res),
-                  None)
+    column = _heat_column(res)
     pipes = [c for c in coefficients if c in td.indoor and td.indoor[c].notna().any()]
     if column is None or not pipes:
         return None
@@ -168,7 +228,7 @@ def _note_disagreement(rows: list[dict], doc: pd.DataFrame) -> None:
 
 def team_facts(store: DataStore, source: str, team: str, doc: pd.DataFrame) -> list[dict]:
     """Every fact of one compartment: documented, then derived from its logs."""
-    own = _for_team(doc, source, team)
+    own = for_team(doc, source, team)
     rows = [{**r, "basis": "documented" if r["value"] != "" else "not documented",
              "spread": "", "days": None, "note": ""} for r in own.to_dict("records")]
     td = team_data(store, source, team)

@@ -151,6 +151,15 @@ def pipe_temperature(df: pd.DataFrame) -> pd.Series:
     return t.fillna(df["t_air"]).where(any_reading)
 
 
+def circuit_temperature(df: pd.DataFrame, column: str) -> pd.Series:
+    """One heating circuit's temperature in °C (``t_pipe_low`` or ``t_pipe_grow``): a reading
+    of 0 is the circuit off (air temperature), a missing reading stays missing."""
+    if column not in df.columns:
+        return pd.Series(np.nan, index=df.index)
+    t = df[column]
+    return t.where(t > 0.5, df["t_air"]).where(t.notna())
+
+
 def co2_setpoint(df: pd.DataFrame) -> pd.Series:
     """Realised (else requested) CO2 setpoint in ppm, where logged."""
     for c in ("co2_vip", "co2_sp", "sp_co2"):

@@ -45,7 +45,8 @@ RANGES = {
                 "scr_energy": (0.0, 100.0, "% closed"),
                 "scr_blackout": (0.0, 100.0, "% closed"), "lamp": (0.0, 100.0, "% on"),
                 "co2_dos": (0.0, 0.1, "kg m-2 h-1"), "co2_sp": (0.0, 5000.0, "ppm"),
-                "t_pipe": (-10.0, 110.0, "°C"), "t_heat_sp": (0.0, 45.0, "°C")},
+                "t_pipe": (-10.0, 110.0, "°C"), "t_heat_sp": (0.0, 45.0, "°C"),
+                "t_pipe_low": (-10.0, 110.0, "°C"), "t_pipe_grow": (-10.0, 110.0, "°C")},
 }
 #: The raw AGC columns the readers screen against :data:`RANGES`.
 SCREENED = ("t_air", "rh_air", "co2_air", "t_out", "rh_out", "radiation")
@@ -54,7 +55,7 @@ SCREEN_LIMITS = {c: r[:2] for ranges in RANGES.values() for c, r in ranges.items
 KNOWN_CROPS = ("tomato", "cherry_tomato", "cucumber", "lettuce")
 MIN_WINDOW_HOURS = 24    # valid hourly rows: two halves of at least 12 h each
 PERCENT = {"rh_air", "rh_out", "vent_lee", "vent_wind", "scr_energy", "scr_blackout", "lamp"}
-TEMPERATURE = {"t_air", "t_out", "t_pipe", "t_heat_sp"}
+TEMPERATURE = {"t_air", "t_out", "t_pipe", "t_heat_sp", "t_pipe_low", "t_pipe_grow"}
 #: Percent columns judged together for the 0–1 fraction signature: a group whose largest value
 #: over the window is above 0 and at most 1 was written as fractions. (Alone, a blackout screen
 #: or a leeward vent barely used over three days can stay below 1 %: 144 and 10 of the 2822 AGC

@@ -61,17 +61,19 @@ import numpy as np
 import pandas as pd
 
 from glaudit import physics, provenance
+from glaudit.data import grounding
 from glaudit.data.contract import Context
 from glaudit.executor import parallel_map
 from glaudit.gap import cells, nulltest
 from glaudit.gap import effects as E
-from glaudit.gap.fitting import fit_task, grid_task
+from glaudit.gap.fitting import evaluate, fingerprint, fit_task, grid_task
 from glaudit.gap.judging import (Judged, alias_measures, cell_shrinkage, complementary,
                                  cross_fitted, forward_step, heldout_j, identifiability,
                                  is_alias, judge, passes, resolve_tie)
 from glaudit.gap.record import Candidate, Diagnosis, Selected, Verdict
 from glaudit.gap.settings import Settings
-from glaudit.gap.window import SolverError, Window, input_tracking, prepare
+from glaudit.gap.window import (SolverError, Window, energy_closure, input_problems,
+                                input_tracking, prepare)
 
 __all__ = ["Settings", "SolverError", "Diagnosis", "diagnose", "fit_candidates",
            "first_choice", "forward_selection", "name_verdict"]
@@ -202,28 +204,67 @@ def forward_selection(w: Window, judged: list[Judged], choice: Choice, settings:
 
 # ----------------------------------------------------------------- stage 5: verdict
 def name_verdict(selected: dict, gap_ok: bool, j_after: float, j_noise: float,
-                 explained: float, settings: Settings) -> str:
-    """``verdict.effect``: the first selected effect when what is left is within noise
-    (J_after ≤ ``residual_factor`` × J_noise) or the selection removes at least
-    ``min_explained`` of the gap above noise; ``unexplained`` otherwise; with nothing
-    selected, ``none`` when the gap is within noise and ``unexplained`` when it is not."""
+                 explained: float, settings: Settings, at_bound: frozenset = frozenset(),
+                 input_problems: tuple = ()) -> str:
+    """``verdict.effect``: ``input_problem`` when an input's energy closure fails (the replay
+    does not put in what the greenhouse logged: no model effect is named); else the first
+    selected effect when what is left is within noise (J_after ≤ ``residual_factor`` ×
+    J_noise) or the selection removes at least ``min_explained`` of the gap above noise,
+    unless that effect is fitted at a bound of its physical range (``at_bound``: then
+    ``unexplained``, the missing effect is beyond the library's reach); ``unexplained``
+    otherwise; with nothing selected, ``none`` when the gap is within noise and
+    ``unexplained`` when it is not."""
+    if input_problems:
+        return "input_problem"
     if not selected:
         return "unexplained" if gap_ok else "none"
     if j_after <= settings.residual_factor * j_noise or explained >= settings.min_explained:
-        return next(iter(selected))
+        first = next(iter(selected))
+        return "unexplained" if first in at_bound else first
     return "unexplained"
 
 
+def beyond_bounds(selected: dict, channels: list[dict]) -> list[dict]:
+    """The selected effects fitted at a bound: which bound, and which way the missing effect
+    pushes (the default replay's bias per channel, simulated − logged)."""
+    bias = {c["channel"]: c["bias"] for c in channels if c.get("bias") is not None}
+    said = ", ".join(f"{ch} {bias[ch]:+.3g} {u}" for ch, u in
+                     (("t_air", "°C"), ("rh_air", "pp"), ("co2_air", "ppm")) if ch in bias)
+    out = []
+    for name, value in selected.items():
+        e = E.get(name)
+        bound = e.at_bound(value)
+        if bound is None:
+            continue
+        high = bound == "high"
+        limit = e.high if high else e.low
+        out.append({"effect": name, "bound": bound, "magnitude": value, "limit": limit,
+                    "units": e.units, "default_bias": bias,
+                    "pushes": f"the window asks for {name} {'above' if high else 'below'} "
+                              f"{limit:g} {e.units}, beyond its physical range ({e.source}); "
+                              f"the missing effect pushes the replay as a "
+                              f"{'larger' if high else 'smaller'} {name} would (default "
+                              f"replay minus log: {said}), and the library cannot reach it "
+                              "within physical bounds"})
+    return out
+
+
 def verdict(w: Window, gap_map: pd.DataFrame, selected: dict, j_after: float,
-            identified: list[dict], ambiguous: list, settings: Settings) -> Verdict:
+            identified: list[dict], ambiguous: list, settings: Settings,
+            channels: list[dict], tracking: list[dict]) -> Verdict:
     """The verdict of the selection (:func:`name_verdict`), where the gap lies, how far the
-    held-out gap shrinks and what the window cannot tell apart."""
+    held-out gap shrinks, what the window cannot tell apart, the selected effects at a bound
+    and the inputs whose energy closure fails."""
     j_before, j_noise = w.j_before, w.j_noise
     explained = (j_before - j_after) / (j_before - j_noise) if j_before > j_noise else 0.0
+    bounded = beyond_bounds(selected, channels)
+    problems = input_problems(tracking)
     return Verdict(name_verdict(selected, w.gap_exceeds_noise, j_after, j_noise, explained,
-                                settings),
+                                settings, frozenset(b["effect"] for b in bounded),
+                                tuple(problems)),
                    cells.where(gap_map), 1.0 - j_after / j_before if j_before > 0 else 0.0,
-                   explained, ambiguous, [a["effect"] for a in identified if a["alias"]])
+                   explained, ambiguous, [a["effect"] for a in identified if a["alias"]],
+                   bounded, problems)
 
 
 # ----------------------------------------------------------------- the record
@@ -243,7 +284,8 @@ def candidate_rows(w: Window, judged: list[Judged], family, settings: Settings
                              c.heldout_J, c.shrinkage, c.ci_low, c.ci_high, c.similarity,
                              c.supported, c.family_p,
                              None if family is None else family.shrinkage[c.effect],
-                             c.evaluations, c.failures, best_cells))
+                             c.evaluations, c.failures, best_cells,
+                             e.at_bound(c.values.get(c.effect))))
     return out
 
 
@@ -273,11 +315,49 @@ def _settings_record(settings: Settings) -> dict:
             "halves": "scoring: hours before split_time; held out: the rest"}
 
 
+def inputs_record(w: Window) -> dict:
+    """The replay's inputs; under grounded inputs also the baseline, the same window replayed
+    with gl-gym's inputs and default GreenLight: its held-out J, bias per channel and energy
+    closure (what grounding the inputs changes before any effect)."""
+    ctx, meta = w.ctx, w.base.meta
+    inputs = ctx.meta.get("inputs") or {}
+    out = {"mode": grounding.mode(ctx), "lamp_power_W_m2": meta.get("lamp_power_W_m2"),
+           "lamp_power_basis": inputs.get("lamp_power_basis", "gl-gym"),
+           "lamp_power_source": inputs.get("lamp_power_source", ""),
+           "grow_pipe_prescribed": meta.get("grow_pipe_prescribed", False),
+           "lamp_power_daily": inputs.get("lamp_power_daily", {}),
+           "lamp_type": inputs.get("lamp_type"),
+           "lamp_type_source": inputs.get("lamp_type_source", "gl-gym"),
+           "heat_basis": inputs.get("heat_basis", ""),
+           "pipe_length": inputs.get("pipe_length"),
+           "pipe_length_basis": inputs.get("pipe_length_basis", "gl-gym"),
+           "heating_closure_steps": inputs.get("heating_closure_steps", []),
+           "measured_effects": list(grounding.measured_effects(ctx)),
+           "boiler_mode": meta.get("boiler_mode"), "baseline": None}
+    if out["mode"] != "grounded":
+        return out
+    plain = Context(ctx.id, ctx.crop, ctx.weather, ctx.actions, ctx.indoor,
+                    {**ctx.meta, "inputs": {**inputs, "mode": "gl-gym"}})
+    res = evaluate(plain, fingerprint(plain), {})
+    if not res.ok:
+        out["baseline"] = {"mode": "gl-gym", "error": res.error}
+        return out
+    sim = cells.simulated(res.hourly)
+    rows = cells.decomposition(w.frame, sim, w.frame.rows("all"))
+    out["baseline"] = {"mode": "gl-gym",
+                       "heldout_J": cells.objective(w.frame, sim, "heldout")["J"],
+                       "bias": {r["channel"]: r["bias"] for r in rows.to_dict("records")},
+                       "energy_closure": energy_closure(plain, res)}
+    return out
+
+
 # ----------------------------------------------------------------- the diagnosis
 def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = True,
              source=None) -> Diagnosis:
     """Diagnose one context (see the module doc): where, which, how far."""
     chosen = E.names(list(settings.effects) or "all")
+    measured = grounding.measured_effects(ctx)  # the log measured them: inputs, not effects
+    chosen = [n for n in chosen if n not in measured]
     settings = replace(settings, effects=tuple(chosen))
     w = prepare(ctx, settings, source)
     fr = w.frame
@@ -292,18 +372,23 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                                   choice.known if choice.lead is judged[0] else None)
                   if choice.lead is not None else [])
     j_after = cells.objective(fr, sim, "heldout")["J"]
+    channels = cells.decomposition(fr, w.sim0, fr.rows("all")).to_dict("records")
+    tracking = input_tracking(ctx, w.base)
     return Diagnosis(
         context=ctx.id,
         window={"start": str(fr.time[0]), "end": str(fr.time[-1]),
                 "split_time": str(ctx.split_time), "hours": len(fr.time)},
+        inputs=inputs_record(w),
         gap_map=gap_map.to_dict("records"),
-        channels=cells.decomposition(fr, w.sim0, fr.rows("all")).to_dict("records"),
-        input_tracking=input_tracking(ctx, w.base),
+        channels=channels,
+        input_tracking=tracking,
         noise=_noise_record(w, family, settings),
         candidates=candidate_rows(w, judged, family, settings),
-        selected=[Selected(k, v, E.get(k).units) for k, v in selected.items()],
+        selected=[Selected(k, v, E.get(k).units, E.get(k).at_bound(v))
+                  for k, v in selected.items()],
         support=choice.support, tie_break=choice.tie,
-        verdict=verdict(w, gap_map, selected, j_after, identified, choice.ambiguous, settings),
+        verdict=verdict(w, gap_map, selected, j_after, identified, choice.ambiguous, settings,
+                        channels, tracking),
         identifiability=identified,
         heldout_J={"before": w.j_before, "after": j_after},
         shrinkage=_shrinkage_record(w, sim, settings),

@@ -43,10 +43,13 @@ class Effect:
     kind: str = "model"
     log_scale: bool = False     # fitted in log space (the range spans orders of magnitude)
     channel: str | None = None  # the logged channel a sensor effect acts on
+    source: str = ""            # where the prior range comes from (required)
 
     def __post_init__(self):
         if self.kind not in KINDS:
             raise ValueError(f"effect {self.name}: kind {self.kind!r} not in {KINDS}")
+        if not self.source.strip():
+            raise ValueError(f"effect {self.name}: its prior range needs a stated source")
         if not self.low <= self.default <= self.high:
             raise ValueError(f"effect {self.name}: default {self.default} outside "
                              f"[{self.low}, {self.high}]")
@@ -77,11 +80,30 @@ class Effect:
         far = 1.0 if (1.0 - z0) >= z0 else 0.0
         return self.from_unit(z0 + fraction * (far - z0))
 
+    def at_bound(self, value) -> str | None:
+        """``"low"`` or ``"high"`` when ``value`` lies within :data:`AT_BOUND` of that end of
+        the prior range (in the fitting coordinate) and that end is not the default (a lag
+        fitted to 0 is no lag, not a bound); else None."""
+        if value is None or not np.isfinite(value):
+            return None
+        z, z0 = self.to_unit(float(value)), self.to_unit(self.default)
+        if z <= AT_BOUND and z0 > AT_BOUND:
+            return "low"
+        if z >= 1.0 - AT_BOUND and z0 < 1.0 - AT_BOUND:
+            return "high"
+        return None
+
     def record(self) -> dict:
         """The public description (``glaudit effects --json``)."""
         return {"name": self.name, "description": self.description, "units": self.units,
                 "low": self.low, "high": self.high, "default": self.default,
-                "kind": self.kind, "log_scale": self.log_scale, "channel": self.channel}
+                "kind": self.kind, "log_scale": self.log_scale, "channel": self.channel,
+                "source": self.source}
+
+
+#: A fitted magnitude this close to an end of its prior range (fitting coordinate, 0..1) is
+#: at that bound: the window asks for more than the physical range allows.
+AT_BOUND = 0.02
 
 
 EFFECTS: dict[str, Effect] = {}
@@ -191,66 +213,111 @@ def _lag(column: str):
 register(Effect(
     "leakage", "infiltration through the cover (GreenLight cLeakage): air exchange with the "
     "outside that no vent opening explains", "m3 s-1 m-2 Pa-1 (cLeakage)", 1e-5, 1e-3, 3e-5,
-    _param("cLeakage"), log_scale=True))
+    _param("cLeakage"), log_scale=True,
+    source="gl-gym 3e-5, GreenLight's Vanthoor et al. (2011) default 1e-4; the range, a tight "
+           "new glasshouse to a leaky old one, spans a factor 3 below and 30 above gl-gym's"))
 register(Effect(
     "vent_discharge", "ventilation discharge coefficient of the roof vents (cDgh): how much "
-    "air a given opening exchanges", "- (cDgh)", 0.05, 1.0, 0.35, _param("cDgh")))
+    "air a given opening exchanges", "- (cDgh)", 0.05, 1.0, 0.35, _param("cDgh"),
+    source="a discharge coefficient is at most 1 by definition; gl-gym 0.35, Vanthoor et al. "
+           "(2011) 0.75; below 0.05 an opening exchanges almost nothing"))
 register(Effect(
     "wind_ventilation", "wind-driven ventilation (wind pressure coefficient cWgh): exchange "
     "through open vents that grows with wind speed", "- (cWgh)", 0.002, 0.2, 0.02,
-    _param("cWgh"), log_scale=True))
+    _param("cWgh"), log_scale=True,
+    source="gl-gym 0.02, Vanthoor et al. (2011) 0.09; a factor 10 either way of gl-gym's"))
 register(Effect(
     "cover_heat_transfer", "convective heat exchange between indoor air and the cover "
     "(cHecIn): a leakier or better-insulated envelope", "W m-2 K-1 (cHecIn)", 1.0, 12.0, 3.5,
-    _param("cHecIn")))
+    _param("cHecIn"),
+    source="gl-gym 3.5, Vanthoor et al. (2011) 1.86 W m-2 K-1; the range spans still to "
+           "strongly stirred indoor air at a glass cover"))
 register(Effect(
     "air_height", "effective height of the main air compartment (hAir; the 0.5 m top layer "
     "kept): air heat, vapour and CO2 capacity, derived capacities recomputed", "m (hAir)",
-    2.5, 10.0, 5.7, _air_height))
+    2.5, 10.0, 5.7, _air_height,
+    source="Venlo glasshouses: gutter heights 4-7 m (gl-gym's mean height 6.2 m); 2.5-10 m "
+           "spans a low older house to a high modern one with its air above the screen"))
 register(Effect(
     "pipe_coupling", "heating-pipe length per floor area (lPipe): pipe-to-air heat transfer "
     "for the same pipe temperature (pipe capacity and surface recomputed)",
-    "m m-2 (lPipe)", 0.4, 4.0, 1.3375, _param("lPipe"), log_scale=True))
+    "m m-2 (lPipe)", 0.4, 4.0, 1.3375, _param("lPipe"), log_scale=True,
+    source="gl-gym 1.3375 m m-2 (51 mm rail pipes, Vanthoor et al. 2011); a Venlo "
+           "pipe-rail system has 1-2 m m-2, below 0.4 or above 4 is not a heating system"))
 register(Effect(
     "heating_capacity", "boiler capacity per floor area (pBoil / aFlr): limits heating when "
     "the valve saturates (only where heating follows a logged setpoint: a logged pipe "
     "temperature is prescribed, so capacity plays no part there)", "W m-2 (pBoil / aFlr)", 20.0, 400.0, 130.0,
-    _param("pBoil", lambda v: v * _FLOOR), log_scale=True))
+    _param("pBoil", lambda v: v * _FLOOR), log_scale=True,
+    source="gl-gym 130 W m-2 (pBoil / aFlr); Dutch glasshouse heating systems are sized "
+           "for 100-250 W m-2; 20-400 spans an undersized to an oversized one"))
 register(Effect(
     "co2_injection", "CO2 actually delivered per logged dose (or, under setpoint tracking, "
     "the injection capacity), as a multiple of the replayed one", "x logged dose (-)",
-    0.2, 3.0, 1.0, _param("phiExtCo2", lambda v: v * 5.0 * _FLOOR), log_scale=True))
+    0.2, 3.0, 1.0, _param("phiExtCo2", lambda v: v * 5.0 * _FLOOR), log_scale=True,
+    source="a dosing meter or a supply capacity off by a factor 5 down or 3 up: gl-gym's "
+           "capacity 5 mg m-2 s-1 (180 kg ha-1 h-1) against 100-250 kg ha-1 h-1 of pure CO2 "
+           "supply in Dutch practice"))
 register(Effect(
     "outdoor_co2", "outdoor CO2 above the replayed level (gl-gym fixes 400 ppm where it is "
-    "not logged)", "ppm", -50.0, 300.0, 0.0, _outdoor_co2))
+    "not logged)", "ppm", -30.0, 150.0, 0.0, _outdoor_co2,
+    source="outdoor CO2 2019-2022: 410-420 ppm annual means (NOAA Mauna Loa), with night-time "
+           "enrichment near the ground over land and near combustion of the order of 100 ppm; "
+           "-30 ppm allows for daytime drawdown over a crop canopy"))
 register(Effect(
     "lamp_power", "electrical power of the lamps at full output (thetaLampMax): lamp heat and "
     "PAR", "W m-2 (thetaLampMax)", 20.0, 300.0, 116.0, _param("thetaLampMax"),
-    log_scale=True))
+    log_scale=True,
+    source="gl-gym 116 W m-2; installed HPS or LED power of Dutch glasshouses 50-250 W m-2 "
+           "(the AGC compartments: 117-143, data/facilities.csv); left out of the library "
+           "where the log measures it (grounded inputs)"))
 register(Effect(
     "lamp_air_heat", "share of the lamps' electrical power released in the greenhouse (as PAR, "
     "NIR and heat) rather than removed by lamp cooling (1 - etaLampCool)",
-    "- (1 - etaLampCool)", 0.34, 1.0, 0.37, _param("etaLampCool", lambda v: 1.0 - v)))
+    "- (1 - etaLampCool)", 0.34, 1.0, 0.37, _param("etaLampCool", lambda v: 1.0 - v),
+    source="gl-gym 0.37 (etaLampCool 0.63: lamps whose heat is mostly removed by cooling); "
+           "1 for HPS or passively cooled LED, whose whole electrical power ends up in the "
+           "greenhouse; 0.34 is the most an active lamp cooling removes"))
 register(Effect(
     "screen_insulation", "air flux through the closed thermal screen (kThScr): a leakier or "
     "tighter screen", "m3 m-2 K-0.66 s-1 (kThScr)", 5e-5, 5e-3, 5e-4, _param("kThScr"),
-    log_scale=True))
+    log_scale=True,
+    source="gl-gym 5e-4 (an energy screen, Katzin et al. 2020); a factor 10 either way spans a "
+           "tight blackout-grade screen to a gapped, open-weave one"))
 register(Effect(
     "crop_transpiration", "crop transpiration scale: minimum stomatal conductance as a multiple "
     "of GreenLight's (rSMin = 82 s m-1 / factor)", "x (1 / rSMin)", 0.25, 4.0, 1.0,
-    _param("rSMin", lambda v: 82.0 / v), log_scale=True))
+    _param("rSMin", lambda v: 82.0 / v), log_scale=True,
+    source="GreenLight's rSMin 82 s m-1 (Stanghellini 1987, tomato); minimum stomatal "
+           "resistances of greenhouse crops 20-330 s m-1 (a factor 4 either way)"))
 register(Effect(
     "crop_co2_uptake", "crop CO2 uptake scale: maximum electron transport rate as a multiple "
     "of GreenLight's (J25max = 210 umol m-2 s-1 x factor)", "x (J25max)", 0.25, 3.0, 1.0,
-    _param("j25LeafMax", lambda v: 210.0 * v), log_scale=True))
+    _param("j25LeafMax", lambda v: 210.0 * v), log_scale=True,
+    source="GreenLight's J25max 210 umol m-2 s-1 (tomato, Vanthoor et al. 2011); young, "
+           "shaded or old leaves 50-630"))
 
-for _ch, _label, _unit, _off, _clip in (("t_air", "air temperature", "°C", 3.0, (-np.inf, np.inf)),
-                                        ("rh_air", "relative humidity", "pp", 15.0, (0.0, 100.0)),
-                                        ("co2_air", "CO2", "ppm", 150.0, (0.0, np.inf))):
+#: Sensor errors of a calibrated, aspirated greenhouse climate box (the measuring box of Dutch
+#: climate computers: a ventilated psychrometer or capacitive RH probe and an NDIR CO2
+#: analyser, recalibrated each season): offsets within the stated accuracy plus a season's
+#: drift, lags of minutes (an aspirated probe responds within 1-3 min; a CO2 analyser sampling
+#: several compartments in turn through tubes reports each every few minutes).
+SENSOR_ACCURACY = {"t_air": (1.0, 20.0), "rh_air": (5.0, 20.0), "co2_air": (50.0, 30.0)}
+SENSOR_SOURCE = ("an aspirated climate box: temperature within ±0.2-0.5 °C, RH ±2-3 pp, CO2 "
+                 "±(30 ppm + 3 %) when calibrated (the order of the Vaisala HMP110 and GMP252 "
+                 "data sheets), doubled for a season's drift; lags of minutes (aspirated probes "
+                 "respond in 1-3 min, a CO2 analyser sampling compartments in turn reports each "
+                 "every few minutes)")
+for _ch, _label, _unit, _clip in (("t_air", "air temperature", "°C", (-np.inf, np.inf)),
+                                  ("rh_air", "relative humidity", "pp", (0.0, 100.0)),
+                                  ("co2_air", "CO2", "ppm", (0.0, np.inf))):
     _short = _ch.split("_")[0]
+    _off, _lag_max = SENSOR_ACCURACY[_ch]
     register(Effect(
         f"sensor_offset_{_short}", f"{_label} sensor offset: logged = true + offset",
-        _unit, -_off, _off, 0.0, _offset(_ch, *_clip), kind="sensor", channel=_ch))
+        _unit, -_off, _off, 0.0, _offset(_ch, *_clip), kind="sensor", channel=_ch,
+        source=SENSOR_SOURCE))
     register(Effect(
         f"sensor_lag_{_short}", f"{_label} sensor lag: first-order response with this time "
-        "constant", "min", 0.0, 240.0, 0.0, _lag(_ch), kind="sensor", channel=_ch))
+        "constant", "min", 0.0, _lag_max, 0.0, _lag(_ch), kind="sensor", channel=_ch,
+        source=SENSOR_SOURCE))

@@ -5,6 +5,7 @@ so that a worker process serves repeated replays of the same window from memory.
 from __future__ import annotations
 
 import hashlib
+import json
 
 import numpy as np
 import pandas as pd
@@ -25,10 +26,13 @@ _RAW: dict = {}
 
 
 def fingerprint(ctx: Context) -> str:
-    """Hash of what a replay depends on (weather and actions), for per-process caching."""
+    """Hash of what a replay depends on (weather, actions and, when grounded, the grounded
+    inputs: :mod:`glaudit.data.grounding`), for per-process caching and cache keys."""
     h = hashlib.sha256()
     for f in (ctx.weather, ctx.actions):
         h.update(pd.util.hash_pandas_object(f, index=False).to_numpy().tobytes())
+    if "inputs" in ctx.meta:
+        h.update(json.dumps(ctx.meta["inputs"], sort_keys=True, default=str).encode())
     return h.hexdigest()[:16]
 
 

@@ -21,6 +21,8 @@ class Verdict:
     explained_above_noise: float   # (J_before − J_after) / (J_before − J_noise)
     ambiguous: list                # two alternatives neither half can tell apart
     aliases: list                  # effects moving the simulation like the named one
+    beyond_bounds: list            # selected effects fitted at a bound: which way, how far
+    input_problems: list           # inputs whose energy closure fails (verdict input_problem)
 
 
 @dataclass
@@ -43,6 +45,7 @@ class Candidate:
     evaluations: int
     solver_failures: int
     best_cells: list               # its three best (channel, regime) cells
+    at_bound: str | None           # "low" / "high": fitted at that end of its prior range
 
 
 @dataclass
@@ -52,6 +55,7 @@ class Selected:
     effect: str
     magnitude: float
     units: str
+    at_bound: str | None           # "low" / "high": fitted at that end of its prior range
 
 
 @dataclass
@@ -60,6 +64,7 @@ class Diagnosis:
 
     context: str
     window: dict                   # start, end, split_time, hours
+    inputs: dict                   # the replay's inputs (glaudit.data.grounding), baseline
     gap_map: list                  # rows of glaudit.gap.cells.cell_table
     channels: list                 # bias / amplitude / phase per channel
     input_tracking: list           # replayed vs logged inputs

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 
 from glaudit import replay
 from glaudit.data.contract import Context
@@ -89,9 +90,11 @@ def input_tracking(ctx: Context, res: replay.ReplayResult) -> list[dict]:
         out.append({"input": name, "units": units, "n": int(m.sum()), "bias": float(r.mean()),
                     "rmse": float(np.sqrt((r ** 2).mean())), "note": note})
 
-    if "t_pipe" in a and a["t_pipe"].notna().any():
-        row("t_pipe", "°C", h["t_pipe"].to_numpy(float), a["t_pipe"].to_numpy(float),
-            "replayed pipe temperature (the logged one, prescribed: hourly means of "
+    rail = "t_pipe_low" if res.meta.get("inputs") == "grounded" and "t_pipe_low" in a and \
+        a["t_pipe_low"].notna().any() else "t_pipe"
+    if rail in a and a[rail].notna().any():
+        row("t_pipe", "°C", h["t_pipe"].to_numpy(float), a[rail].to_numpy(float),
+            f"replayed pipe temperature (the logged {rail}, prescribed: hourly means of "
             "end-of-step states) vs logged")
     if res.meta.get("boiler_mode", "").startswith("off"):
         out.append({"input": "heating", "units": "-", "n": 0, "bias": None, "rmse": None,
@@ -101,4 +104,59 @@ def input_tracking(ctx: Context, res: replay.ReplayResult) -> list[dict]:
         cap = res.meta.get("co2_capacity_kg_m2_h", np.nan)
         row("co2_dos", "kg m-2 h-1", h["u_co2"].to_numpy(float) * cap,
             a["co2_dos"].to_numpy(float), "delivered CO2 dose (valve x capacity) vs logged")
+    return out + energy_closure(ctx, res)
+
+
+#: Energy closure: a window whose replayed daily energy is off the logged one by more than this
+#: (relative, over the window's logged days) has an input problem, not a model effect.
+CLOSURE_LIMIT = 0.15
+CLOSURE = {"lamp_electricity": ("lamp_kWh_m2", "kWh m-2 d-1"),
+           "heating_energy": ("heat_MJ_m2", "MJ m-2 d-1")}
+
+
+def replayed_daily_energy(ctx: Context, res: replay.ReplayResult) -> pd.DataFrame:
+    """The energy the replay puts in per local day: lamp electricity (kWh m-2: hourly lamp
+    fraction × the replay's lamp power) and heating (MJ m-2: boiler heat into the rail pipe,
+    uBoil × pBoil / aFlr, plus the grow pipes' heat under grounded inputs)."""
+    step_s = replay.STEP_S
+    st = res.states.set_index(res.states["time"] - pd.Timedelta(seconds=step_s))
+    heat_w = st["u_boil"] * res.meta["boiler_W_m2"] + st["q_grow"]
+    heat = (heat_w * step_s / 1e6).groupby(st.index.tz_localize(None).normalize()).sum()
+    lamp = ctx.actions.set_index("time")["lamp"] if "lamp" in ctx.actions else None
+    out = pd.DataFrame({"heat_MJ_m2": heat})
+    if lamp is not None:
+        kwh = (lamp.fillna(0.0).clip(0, 100) / 100 * res.meta["lamp_power_W_m2"] / 1000)
+        out["lamp_kWh_m2"] = kwh.groupby(kwh.index.tz_localize(None).normalize()).sum()
     return out
+
+
+def energy_closure(ctx: Context, res: replay.ReplayResult) -> list[dict]:
+    """Replayed against logged daily energy (lamp electricity, heating), one row each where the
+    context carries the logged daily energy (grounded inputs: :mod:`glaudit.data.grounding`):
+    bias and RMSE per day and the relative error over the window's logged days;
+    ``closure_ok`` is whether that is within :data:`CLOSURE_LIMIT`."""
+    logged = (ctx.meta.get("inputs") or {}).get("daily_energy") or []
+    if not logged or not res.ok:
+        return []
+    log = pd.DataFrame(logged).set_index(pd.to_datetime(pd.DataFrame(logged)["date"]))
+    rep = replayed_daily_energy(ctx, res)
+    out = []
+    for name, (col, units) in CLOSURE.items():
+        if col not in log or col not in rep:
+            continue
+        both = pd.DataFrame({"rep": rep[col], "log": pd.to_numeric(log[col])}).dropna()
+        if both.empty or both["log"].sum() <= 0:
+            continue
+        r = both["rep"] - both["log"]
+        rel = float(r.sum() / both["log"].sum())
+        out.append({"input": name, "units": units, "n": int(len(both)), "bias": float(r.mean()),
+                    "rmse": float(np.sqrt((r ** 2).mean())), "relative_error": rel,
+                    "closure_ok": bool(abs(rel) <= CLOSURE_LIMIT),
+                    "note": f"replayed vs logged daily {name.replace('_', ' ')} over the "
+                            f"window's logged days ({res.meta.get('inputs', 'gl-gym')} inputs)"})
+    return out
+
+
+def input_problems(tracking: list[dict]) -> list[str]:
+    """The inputs whose energy closure fails (:data:`CLOSURE_LIMIT`)."""
+    return [r["input"] for r in tracking if r.get("closure_ok") is False]

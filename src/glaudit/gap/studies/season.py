@@ -28,6 +28,7 @@ from scipy.stats import spearmanr
 from tqdm.auto import tqdm
 
 from glaudit import provenance, runcache
+from glaudit.data import grounding
 from glaudit.data.contract import Context, load_context
 from glaudit.data.listing import contexts as listed
 from glaudit.errors import ConfigError
@@ -52,6 +53,12 @@ class SeasonSpec:
     dense: tuple = (("agc2", "Reference"),)
     per_team: int = 3             # every other team / compartment: early, middle, late
     sources: tuple = ("agc1", "agc2", "agc3-exp1", "agc3-exp2", "agc4")
+    inputs: str = "grounded"      # the replay's inputs (glaudit.data.grounding.MODES)
+
+
+def season_context(store, cid: str, spec: SeasonSpec = SeasonSpec()) -> Context:
+    """One window's context with the season's replay inputs and its facility facts."""
+    return grounding.with_inputs(load_context(store, cid), spec.inputs, store)
 
 
 POSITIONS = {1: ("middle",), 2: ("early", "late"), 3: ("early", "middle", "late")}
@@ -134,7 +141,31 @@ def window_row(ctx: Context, diag: Diagnosis) -> dict:
             "aliases": ",".join(v.aliases), "ambiguous": ",".join(v.ambiguous),
             "top_candidate": top.effect, "top_shrinkage": top.heldout_shrinkage,
             "top_ci_low": top.ci_low, "top_ci_high": top.ci_high,
-            "support": diag.support}
+            "support": diag.support, **inputs_columns(diag)}
+
+
+def inputs_columns(diag: Diagnosis) -> dict:
+    """A window's replay inputs in columns: mode, lamp power and its basis, the baseline's
+    held-out J and air-temperature bias under gl-gym inputs, the energy closure (relative
+    error, replayed − logged over logged), the effects fitted at a bound and the failed
+    closures."""
+    base = diag.inputs.get("baseline") or {}
+    closure = {r["input"]: r["relative_error"] for r in diag.input_tracking
+               if "relative_error" in r}
+    base_closure = {r["input"]: r["relative_error"] for r in base.get("energy_closure", [])}
+    return {"replay_inputs": diag.inputs["mode"],
+            "lamp_power": diag.inputs.get("lamp_power_W_m2"),
+            "lamp_power_basis": diag.inputs.get("lamp_power_basis"),
+            "grow_pipe": bool(diag.inputs.get("grow_pipe_prescribed")),
+            "gl_gym_heldout_J": base.get("heldout_J", np.nan),
+            "gl_gym_t_air_bias": (base.get("bias") or {}).get("t_air", np.nan),
+            "closure_lamp": closure.get("lamp_electricity", np.nan),
+            "closure_heat": closure.get("heating_energy", np.nan),
+            "gl_gym_closure_lamp": base_closure.get("lamp_electricity", np.nan),
+            "gl_gym_closure_heat": base_closure.get("heating_energy", np.nan),
+            "at_bound": ",".join(f"{s.effect}:{s.at_bound}" for s in diag.selected
+                                 if s.at_bound),
+            "input_problems": ",".join(diag.verdict.input_problems)}
 
 
 def pooled_gap_map(rows: pd.DataFrame, diags: dict) -> pd.DataFrame:
@@ -169,7 +200,7 @@ def run(store, spec: SeasonSpec = SeasonSpec(), settings: Settings = Settings(),
     ids = list(chosen["id"])[:limit]
     rows, diags, ctxs = [], {}, {}
     for cid in tqdm(ids, desc="season windows", disable=not progress):
-        ctx = load_context(store, cid)
+        ctx = season_context(store, cid, spec)
         diags[cid] = diagnose_window(ctx, settings, cache=cache)
         ctxs[cid] = ctx
         rows.append(window_row(ctx, diags[cid]))
@@ -184,7 +215,8 @@ POLICY_COLUMNS = ["window", "verdict_impute", "verdict_exclude", "selected_imput
 
 def policy_check(store, table: pd.DataFrame, settings: Settings = Settings(), *,
                  source: str = "agc2", limit: int = 0, cache: Path | None = None,
-                 progress: bool = False) -> tuple[pd.DataFrame, list[str]]:
+                 progress: bool = False, spec: SeasonSpec = SeasonSpec()
+                 ) -> tuple[pd.DataFrame, list[str]]:
     """The first ``limit`` ``source`` windows of the season table re-diagnosed under the
     ``exclude`` missing-data policy beside their ``impute`` verdicts, with whether the first
     selected effect is the same; and the windows that do not qualify under ``exclude``
@@ -194,7 +226,7 @@ def policy_check(store, table: pd.DataFrame, settings: Settings = Settings(), *,
     for cid in table[table.source == source].head(limit)["context"]:
         window = cid.rsplit("/", 1)[0]
         try:
-            ctx = load_context(store, f"{window}/exclude")
+            ctx = season_context(store, f"{window}/exclude", spec)
         except ConfigError as why:   # the window does not qualify under exclude
             skipped.append(str(why))
             continue
@@ -324,7 +356,7 @@ def seasonal_trend(rows: pd.DataFrame, diags: dict, min_windows: int = 5) -> pd.
             continue
         effects = {s.effect for cid in g["context"] for s in diags[cid].selected}
         for n in sorted(effects):
-            mags = [diags[cid].candidate(n).magnitude for cid in g["context"]]
+            mags = [_magnitude(diags[cid], n) for cid in g["context"]]
             for driver in ("t_out_mean", "lamp_hours_per_day"):
                 x = g[driver].to_numpy(float)
                 rho, p = spearmanr(x, mags) if np.ptp(x) > 0 else (np.nan, np.nan)
@@ -333,3 +365,88 @@ def seasonal_trend(rows: pd.DataFrame, diags: dict, min_windows: int = 5) -> pd.
                              "magnitude_min": float(np.min(mags)),
                              "magnitude_max": float(np.max(mags))})
     return pd.DataFrame(recs, columns=TREND_COLUMNS)
+
+
+def _magnitude(diag: Diagnosis, effect: str) -> float:
+    """The window's own single-effect fit of ``effect`` (NaN where it was not a candidate)."""
+    try:
+        value = diag.candidate(effect).magnitude
+    except KeyError:
+        return np.nan
+    return np.nan if value is None else float(value)
+
+
+FACILITY_CHANNELS = ("t_air", "rh_air", "co2_air")
+FACILITY_COLUMNS = ["source", "quantity", "channel", "windows", "gl_gym", "gl_gym_ci_low",
+                    "gl_gym_ci_high", "grounded", "grounded_ci_low", "grounded_ci_high",
+                    "after_effects", "after_effects_ci_low", "after_effects_ci_high"]
+
+
+def median_ci(values, *, level: float = 0.95, seed: int = 0) -> tuple[float, float, float]:
+    """The median of ``values`` (NaN dropped) with its percentile-bootstrap CI (9,999
+    resamples, :func:`scipy.stats.bootstrap`); NaN CI for fewer than three values."""
+    from scipy.stats import bootstrap
+
+    x = np.asarray(values, float)
+    x = x[np.isfinite(x)]
+    if not len(x):
+        return np.nan, np.nan, np.nan
+    if len(x) < 3 or np.ptp(x) == 0:
+        return float(np.median(x)), np.nan, np.nan
+    ci = bootstrap((x,), np.median, confidence_level=level, n_resamples=9999,
+                   method="percentile", random_state=np.random.default_rng(seed))
+    return float(np.median(x)), float(ci.confidence_interval.low), \
+        float(ci.confidence_interval.high)
+
+
+def _per_window(rows: pd.DataFrame, diags: dict) -> pd.DataFrame:
+    """Per window: held-out J and per channel bias (all hours) and held-out RMSE under gl-gym
+    inputs, grounded inputs and after the selected effects."""
+    recs = []
+    for _, r in rows.iterrows():
+        d = diags[r["context"]]
+        base = d.inputs.get("baseline") or {}
+        rec = {"source": r["source"], "context": r["context"],
+               ("J", "all", "gl_gym"): base.get("heldout_J", np.nan),
+               ("J", "all", "grounded"): d.heldout_J["before"],
+               ("J", "all", "after_effects"): d.heldout_J["after"]}
+        bias = {c["channel"]: c["bias"] for c in d.channels}
+        rmse = {c["channel"]: c for c in d.shrinkage["channels"]}
+        for ch in FACILITY_CHANNELS:
+            rec[("bias", ch, "gl_gym")] = (base.get("bias") or {}).get(ch, np.nan)
+            rec[("bias", ch, "grounded")] = bias.get(ch, np.nan)
+            rec[("heldout_rmse", ch, "grounded")] = rmse.get(ch, {}).get("rmse_before", np.nan)
+            rec[("heldout_rmse", ch, "after_effects")] = rmse.get(ch, {}).get("rmse_after",
+                                                                              np.nan)
+        recs.append(rec)
+    return pd.DataFrame(recs)
+
+
+def facility_table(rows: pd.DataFrame, diags: dict, *, level: float = 0.95) -> pd.DataFrame:
+    """What each edition's gap is, window medians with bootstrap CIs (:func:`median_ci`): the
+    held-out J, and per channel the bias (simulated − logged, all hours) and the held-out
+    RMSE, under gl-gym inputs (the preprint's replay), under grounded inputs
+    (:mod:`glaudit.data.grounding`) and after the selected effects. Windows whose heating is
+    not logged are left out. ``quantity`` is ``J``, ``J_reduction`` (1 − J_after / J_gl-gym,
+    in ``after_effects``), ``bias`` or ``heldout_rmse``."""
+    ok = rows[rows["inputs"] == "reproduced"]
+    per = _per_window(ok, diags)
+    out = []
+    for source, g in per.groupby("source", sort=True):
+        order = (["J", "bias", "heldout_rmse"], ["all", *FACILITY_CHANNELS])
+        keys = sorted({k[:2] for k in g.columns if isinstance(k, tuple)},
+                      key=lambda k: (order[0].index(k[0]), order[1].index(k[1])))
+        for quantity, channel in keys:
+            rec = {"source": source, "quantity": quantity, "channel": channel,
+                   "windows": len(g)}
+            for col in ("gl_gym", "grounded", "after_effects"):
+                vals = g.get((quantity, channel, col))
+                m, lo, hi = median_ci(vals if vals is not None else [], level=level)
+                rec.update({col: m, f"{col}_ci_low": lo, f"{col}_ci_high": hi})
+            out.append(rec)
+        reduction = 1.0 - g[("J", "all", "after_effects")] / g[("J", "all", "gl_gym")]
+        m, lo, hi = median_ci(reduction, level=level)
+        out.append({"source": source, "quantity": "J_reduction", "channel": "all",
+                    "windows": len(g), "after_effects": m, "after_effects_ci_low": lo,
+                    "after_effects_ci_high": hi})
+    return pd.DataFrame(out, columns=FACILITY_COLUMNS)
