@@ -135,14 +135,23 @@ def control_inputs(ctx: Context, p: np.ndarray) -> pd.DataFrame:
         out["co2"] = 0.0
     cols = ["co2", "thscr", "vent", "lamp", "blscr"]
     out[cols] = out[cols].fillna(0.0).clip(0.0, 1.0)
-    out["t_pipe_target"] = a["t_pipe"] if "t_pipe" in a else np.nan
+    rail, grow = pipe_columns(ctx)
+    out["t_pipe_target"] = a[rail] if rail in a else np.nan
     out["t_heat_target"] = a["t_heat_sp"] if "t_heat_sp" in a else np.nan
-    out["t_pipe_grow_target"] = np.nan
-    if grounding.mode(ctx) == "grounded":  # each circuit by itself (see glaudit.data.grounding)
-        for col, dst in (("t_pipe_low", "t_pipe_target"), ("t_pipe_grow", "t_pipe_grow_target")):
-            if col in a and a[col].notna().any():
-                out[dst] = a[col]
+    out["t_pipe_grow_target"] = a[grow] if grow is not None else np.nan
     return out
+
+
+def pipe_columns(ctx: Context) -> tuple[str, str | None]:
+    """The logged pipe columns the replay prescribes: (rail pipe, grow pipe or None). gl-gym
+    inputs: ``t_pipe`` (the hotter circuit) alone; grounded inputs: each circuit by itself,
+    where logged (:mod:`glaudit.data.grounding`)."""
+    if grounding.mode(ctx) != "grounded":
+        return "t_pipe", None
+    a = ctx.actions
+    logged = [c for c in ("t_pipe_low", "t_pipe_grow") if c in a and a[c].notna().any()]
+    return ("t_pipe_low" if "t_pipe_low" in logged else "t_pipe",
+            "t_pipe_grow" if "t_pipe_grow" in logged else None)
 
 
 #: Integration methods of :func:`replay`: ``"compiled"`` (default: CVODES at gl-gym's

@@ -202,6 +202,11 @@ class Context:
         """Start of the blocked-validation half."""
         return pd.Timestamp(self.meta["split_time"])
 
+    def with_meta(self, **items) -> "Context":
+        """The same window with ``items`` set in (a copy of) its meta; the frames are shared."""
+        return Context(self.id, self.crop, self.weather, self.actions, self.indoor,
+                       {**self.meta, **items})
+
     def half(self, which: str) -> "Context":
         """``"scoring"`` (first half) or ``"validation"`` (second half) of the window."""
         if which not in HALVES:

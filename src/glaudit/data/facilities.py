@@ -95,24 +95,30 @@ def _quartiles(values: pd.Series) -> tuple[float, str, int]:
 def lamp_power(td) -> dict | None:
     """The installed lamp power derived from one team's logs (see the module doc), or None
     when the team logs no daily lamp electricity or no lamp status."""
-    res = td.resources
-    if res is None or "date" not in res:
+    watts, column = _daily_watts(td)
+    if watts.empty:
         return None
-    kwh, column = _lamp_kwh(res)
-    lamp = lamp_percent(td.indoor)
-    if kwh is None or lamp.isna().all():
-        return None
-    step_h = td.indoor["time"].diff().median() / pd.Timedelta("1h")
-    hours = (lamp > 0).groupby(_dates(td.indoor["time"])).sum() * step_h
-    both = pd.DataFrame({"kwh": _per_day(res, kwh), "hours": hours}).dropna()
-    both = both[both["hours"] >= MIN_LAMP_HOURS]
-    if both.empty:
-        return None
-    value, spread, days = _quartiles(1000.0 * both["kwh"] / both["hours"])
+    value, spread, days = _quartiles(watts)
     return {"fact": "lamp_power", "value": value, "unit": "W m-2", "basis": "logs",
             "spread": spread, "days": days,
             "source_of_value": f"daily {column} (kWh m-2 d-1) / hours with a lamp on (5-min "
                                "lamp status), median over days"}
+
+
+def _daily_watts(td) -> tuple[pd.Series, str]:
+    """Per day with at least :data:`MIN_LAMP_HOURS` lamp hours, the power the lamps drew (W
+    m-2: the day's lamp electricity over its hours with a lamp on, 5-min status), and the
+    electricity column's name; empty without daily lamp electricity or lamp status."""
+    res = td.resources
+    kwh, column = _lamp_kwh(res) if res is not None and "date" in res else (None, "")
+    lamp = lamp_percent(td.indoor)
+    if kwh is None or lamp.isna().all():
+        return pd.Series(dtype=float), column
+    step_h = td.indoor["time"].diff().median() / pd.Timedelta("1h")
+    hours = (lamp > 0).groupby(_dates(td.indoor["time"])).sum() * step_h
+    both = pd.DataFrame({"kwh": _per_day(res, kwh), "hours": hours}).dropna()
+    both = both[both["hours"] >= MIN_LAMP_HOURS]
+    return 1000.0 * both["kwh"] / both["hours"], column
 
 
 def _lamp_kwh(res: pd.DataFrame):
@@ -158,20 +164,10 @@ def daily_lamp_power(td, start: pd.Timestamp, end: pd.Timestamp) -> dict:
     """date -> the power the lamps drew that day (W m-2: its logged lamp electricity over its
     hours with a lamp on, 5-min status) for the days in [start, end) with at least
     :data:`MIN_LAMP_HOURS` lamp hours and a logged electricity."""
-    res = td.resources
-    if res is None or "date" not in res:
-        return {}
-    kwh, _ = _lamp_kwh(res)
-    lamp = lamp_percent(td.indoor)
-    if kwh is None or lamp.isna().all():
-        return {}
-    step_h = td.indoor["time"].diff().median() / pd.Timedelta("1h")
-    hours = (lamp > 0).groupby(_dates(td.indoor["time"])).sum() * step_h
-    both = pd.DataFrame({"kwh": _per_day(res, kwh), "hours": hours}).dropna()
-    both = both[(both["hours"] >= MIN_LAMP_HOURS) & (both.index >= start.tz_localize(None)
-                .normalize()) & (both.index < end.tz_localize(None).normalize())]
-    return {d.strftime("%Y-%m-%d"): float(1000.0 * r["kwh"] / r["hours"])
-            for d, r in both.iterrows()}
+    watts, _ = _daily_watts(td)
+    first, last = (t.tz_localize(None).normalize() for t in (start, end))
+    window = watts[(watts.index >= first) & (watts.index < last)]
+    return {d.strftime("%Y-%m-%d"): float(w) for d, w in window.items()}
 
 
 def _finite(v):

@@ -117,15 +117,12 @@ def ground(ctx, store=None, inputs: str = "grounded"):
     grounded inputs by default; with ``inputs="gl-gym"`` the replay is the preprint's and the
     facts serve only the energy closure. AGC contexts take their facts from the store
     (``store`` needed); other contexts from their ``context.json``."""
-    from glaudit.data.contract import Context  # local: contract reads this module's facts
-
     source = ctx.meta.get("source")
     if store is not None and source is not None and ctx.meta.get("team") is not None:
         facts = agc_facts(store, source, ctx.meta["team"], ctx.meta["start"], ctx.meta["end"])
     else:
         facts = contract_facts(ctx)
-    meta = {**ctx.meta, "inputs": {"mode": check_mode(inputs), **facts}}
-    return Context(ctx.id, ctx.crop, ctx.weather, ctx.actions, ctx.indoor, meta)
+    return ctx.with_meta(inputs={"mode": check_mode(inputs), **facts})
 
 
 def with_inputs(ctx, inputs: str | None, store=None):
@@ -170,13 +167,10 @@ def close_heating(ctx):
               if d.get("heat_MJ_m2") is not None}
     if not logged or sum(logged.values()) <= 0 or "t_pipe" not in ctx.actions:
         return ctx
-    from glaudit.data.contract import Context  # local: contract reads this module's facts
-
     length = float(GL.default_parameters()[GL.ix.lPipe])
     history = []
     for _ in range(CLOSE_STEPS):
-        trial = Context(ctx.id, ctx.crop, ctx.weather, ctx.actions, ctx.indoor,
-                        {**ctx.meta, "inputs": {**inputs, "pipe_length": length}})
+        trial = ctx.with_meta(inputs={**inputs, "pipe_length": length})
         res = replay.replay(trial)
         if not res.ok:
             break
@@ -192,8 +186,7 @@ def close_heating(ctx):
     closed = {**inputs, "pipe_length": length if history else None,
               "pipe_length_basis": "logged heating energy" if history else "gl-gym",
               "heating_closure_steps": history}
-    return Context(ctx.id, ctx.crop, ctx.weather, ctx.actions, ctx.indoor,
-                   {**ctx.meta, "inputs": closed})
+    return ctx.with_meta(inputs=closed)
 
 
 def agc_facts(store, source: str, team: str, start, end) -> dict:

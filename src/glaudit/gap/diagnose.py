@@ -336,8 +336,7 @@ def inputs_record(w: Window) -> dict:
            "boiler_mode": meta.get("boiler_mode"), "baseline": None}
     if out["mode"] != "grounded":
         return out
-    plain = Context(ctx.id, ctx.crop, ctx.weather, ctx.actions, ctx.indoor,
-                    {**ctx.meta, "inputs": {**inputs, "mode": "gl-gym"}})
+    plain = ctx.with_meta(inputs={**inputs, "mode": "gl-gym"})
     res = evaluate(plain, fingerprint(plain), {})
     if not res.ok:
         out["baseline"] = {"mode": "gl-gym", "error": res.error}

@@ -90,8 +90,7 @@ def input_tracking(ctx: Context, res: replay.ReplayResult) -> list[dict]:
         out.append({"input": name, "units": units, "n": int(m.sum()), "bias": float(r.mean()),
                     "rmse": float(np.sqrt((r ** 2).mean())), "note": note})
 
-    rail = "t_pipe_low" if res.meta.get("inputs") == "grounded" and "t_pipe_low" in a and \
-        a["t_pipe_low"].notna().any() else "t_pipe"
+    rail = replay.pipe_columns(ctx)[0]  # the logged pipe the replay prescribed
     if rail in a and a[rail].notna().any():
         row("t_pipe", "°C", h["t_pipe"].to_numpy(float), a[rail].to_numpy(float),
             f"replayed pipe temperature (the logged {rail}, prescribed: hourly means of "
