@@ -6,7 +6,7 @@ magnitude and predicts the shrinkage that the true effect at its true magnitude 
 oracle), and how it behaves on null twins and on twins whose effect lies outside the library.
 
 Splits (each fixed before it was run; :data:`SPLITS` holds them): **tuning** (the thresholds
-of ``glaudit.gap.diagnose.Settings`` were set there), **development** … **development_7**
+of ``glaudit.gap.diagnose.Settings`` were set there), **development** … **development_8**
 (each was the reported split once; having been seen, each is development data) and
 **reported**, declared with the current engine before any of its cases ran. How each split
 came to be, what it showed and what it changed is the benchmark's history page,
@@ -92,8 +92,10 @@ SPLITS = {
     "development_7": Split(("agc1/Reference(Growers)/d058/impute",
                             "agc3-exp1/VeggieMight/d026/impute"),
                            (0.4, 0.8), REPORTED_PAIRS, 25001, "reported"),
-    "reported": Split(("agc2/Reference/d120/impute", "agc3-exp1/Koala/d034/impute"),
-                      (0.4, 0.8), REPORTED_PAIRS, 29001, "reported"),
+    "development_8": Split(("agc2/Reference/d120/impute", "agc3-exp1/Koala/d034/impute"),
+                           (0.4, 0.8), REPORTED_PAIRS, 29001, "reported"),
+    "reported": Split(("agc2/Reference/d050/impute", "agc4/Trigger/d020/impute"),
+                      (0.4, 0.8), REPORTED_PAIRS, 33001, "reported"),
 }
 #: The artifact id and file stem of each split's tables and figure.
 ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
@@ -104,7 +106,8 @@ ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
              "development_4": ("gap:benchmark_development_4", "gap_benchmark_development_4"),
              "development_5": ("gap:benchmark_development_5", "gap_benchmark_development_5"),
              "development_6": ("gap:benchmark_development_6", "gap_benchmark_development_6"),
-             "development_7": ("gap:benchmark_development_7", "gap_benchmark_development_7")}
+             "development_7": ("gap:benchmark_development_7", "gap_benchmark_development_7"),
+             "development_8": ("gap:benchmark_development_8", "gap_benchmark_development_8")}
 OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
     "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
                 1.5, 2.0),
