@@ -412,6 +412,107 @@ def targets(summary: dict) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+#: Where each split's results were committed while it was the reported split, in the order they
+#: were run: (split, commit, summary table at that commit, what the run was). The first row of a
+#: split is its first-declared result. ``history`` reads the numbers from git; nothing here is a
+#: result.
+REPORTED_AT = (
+    ("development", "77dfd7a", "tables/gap_benchmark_summary.csv", "first report"),
+    ("development", "1c6bb98", "tables/gap_benchmark_summary.csv", "re-run: fast replay"),
+    ("development", "9557719", "tables/gap_benchmark_summary.csv",
+     "re-run: prescribed-pipe replay"),
+    ("development_2", "cf51de5", "tables/gap_benchmark_summary.csv", "first report"),
+    ("development_3", "3e46ec9", "tables/gap_benchmark_summary.csv", "first report"),
+    ("development_4", "3e5d6c5", "tables/gap_benchmark_summary.csv", "first report"),
+    ("development_5", "e58816b", "tables/gap_benchmark_summary.csv", "first report"),
+    ("development_6", "face474", "tables/gap_benchmark_development_6_summary.csv",
+     "first report (run at 5d82ecc)"),
+    ("development_7", "c2aa3bf", "tables/gap_benchmark_summary.csv", "first report"),
+    ("development_8", "f8a6757", "tables/gap_benchmark_summary.csv",
+     "first report (as the reported split, run at 6b929e6)"),
+)
+
+
+def _proportion_row(label: str, hits: int, n: int) -> dict:
+    from glaudit.stats import wilson_ci
+
+    lo, hi = wilson_ci(hits, n)
+    return {"observable_cases": n, "top1_hits": hits,
+            "top1_accuracy": hits / n if n else np.nan, "wilson_low": lo, "wilson_high": hi,
+            "split": label}
+
+
+def history() -> pd.DataFrame:
+    """Every result a split gave while it was the reported split, read from the summary table
+    committed at the time (``git show``), with the Wilson 95 % CI of its observable top-1; the
+    last row pools each split's first report."""
+    import subprocess
+
+    out = []
+    for split, commit, path, what in REPORTED_AT:
+        text = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=paths.ROOT, check=True,
+                              capture_output=True, text=True).stdout
+        s = pd.read_csv(__import__("io").StringIO(text)).set_index("metric")["value"]
+        n = int(float(s["detectable_cases"]))
+        hits = int(round(float(s["top1_accuracy_detectable"]) * n))
+        out.append({**_proportion_row(split, hits, n), "commit": commit, "run": what,
+                    "null_false_positives": int(float(s["null_false_positives"])),
+                    "ool_attributed": int(float(s["ool_attributed"]))})
+    df = pd.DataFrame(out)
+    first = df[df.run.str.startswith("first report")]
+    pooled = {**_proportion_row("pooled: each split's first report",
+                                int(first.top1_hits.sum()), int(first.observable_cases.sum())),
+              "commit": "", "run": f"{len(first)} splits",
+              "null_false_positives": int(first.null_false_positives.sum()),
+              "ool_attributed": int(first.ool_attributed.sum())}
+    return pd.concat([df, pd.DataFrame([pooled])], ignore_index=True)[
+        ["split", "run", "commit", "observable_cases", "top1_hits", "top1_accuracy",
+         "wilson_low", "wilson_high", "null_false_positives", "ool_attributed"]]
+
+
+def current_rows(cache: Path, settings: Settings) -> dict[str, list[dict]]:
+    """The cached rows of every split whose cases have all run with the current engine (the
+    cache key holds the engine's code hash), by split."""
+    out = {}
+    for split in SPLITS:
+        files = [cache / split / f"{c.key(settings)}.json" for c in cases(split)]
+        if all(f.is_file() for f in files):
+            out[split] = [json.loads(f.read_text()) for f in files]
+    return out
+
+
+def pooled(rows_by_split: dict[str, list[dict]], settings: Settings) -> pd.DataFrame:
+    """Observable top-1 of each split run with the current engine and of their pool (the
+    benchmark's headline), each with its Wilson 95 % CI, beside the strict count, the null and
+    out-of-library results and which splits had been seen when the engine was fixed."""
+    out = []
+    tot = {"hits": 0, "strict": 0, "n": 0, "null": 0, "null_n": 0, "ool": 0, "ool_n": 0}
+    for split, rows in rows_by_split.items():
+        s = summarise(rows, settings)
+        n = s["detectable_cases"]
+        hits = int(round(s["top1_accuracy_detectable"] * n))
+        strict = int(round(s["top1_accuracy_detectable_strict"] * n))
+        out.append({**_proportion_row(split, hits, n), "top1_strict_hits": strict,
+                    "null_false_positives": s["null_false_positives"],
+                    "null_cases": s["null_cases"], "ool_attributed": s["ool_attributed"],
+                    "ool_cases": s["ool_cases"],
+                    "role": "reported (unseen when the engine was fixed)"
+                    if split == "reported" else "development"})
+        for k, v in (("hits", hits), ("strict", strict), ("n", n),
+                     ("null", s["null_false_positives"]), ("null_n", s["null_cases"]),
+                     ("ool", s["ool_attributed"]), ("ool_n", s["ool_cases"])):
+            tot[k] += v
+    out.append({**_proportion_row("pooled", tot["hits"], tot["n"]),
+                "top1_strict_hits": tot["strict"], "null_false_positives": tot["null"],
+                "null_cases": tot["null_n"], "ool_attributed": tot["ool"],
+                "ool_cases": tot["ool_n"], "role": f"current engine, {len(rows_by_split)} split"
+                        f"{'s' if len(rows_by_split) != 1 else ''}"})
+    return pd.DataFrame(out)[["split", "role", "observable_cases", "top1_hits",
+                              "top1_accuracy", "wilson_low", "wilson_high", "top1_strict_hits",
+                              "null_false_positives", "null_cases", "ool_attributed",
+                              "ool_cases"]]
+
+
 def confusion(rows: list[dict]) -> pd.DataFrame:
     """Single-effect, null and out-of-library cases: withheld effect × verdict. A verdict that
     names an alias group counts under its first-named effect, so a twin whose withheld effect
@@ -455,8 +556,13 @@ def main() -> None:
     ap.add_argument("--cache", default=str(paths.BUILD / "gap_benchmark"))
     ap.add_argument("--no-artifacts", action="store_true",
                     help="print only; do not write tables/ and figures/")
+    ap.add_argument("--pool", action="store_true",
+                    help="pool every split whose cases have all run with the current engine "
+                         "(no case is run) and tabulate each split's reported history")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs)
+    if a.pool:
+        return pool_main(a, settings)
     store = open_store()
     todo = cases(a.split)[:a.max_cases]
     rows = [run_case(c, store, settings, Path(a.cache) / a.split)
@@ -513,6 +619,35 @@ def main() -> None:
     print(f"null false positives: {s['null_false_positives']}/{s['null_cases']}")
     print(f"out-of-library attributed: {s['ool_attributed']}/{s['ool_cases']}")
     print(f"seconds per diagnosis: {s['seconds_per_diagnosis']:.0f}")
+
+
+def pool_main(a, settings: Settings) -> None:
+    """``--pool``: the headline table ``gap:benchmark_pooled`` and the history table."""
+    by_split = current_rows(Path(a.cache), settings)
+    if not by_split:
+        raise SystemExit(f"no split has all its cases cached under {a.cache} for the current "
+                         "engine; run --split NAME first")
+    table, hist = pooled(by_split, settings), history()
+    if not a.no_artifacts:
+        from glaudit.reproduce import Artifacts
+
+        art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper")
+        art.table(table, "gap:benchmark_pooled", "gap_benchmark_pooled",
+                  caption="Observable top-1 of every split run with the current engine and "
+                          "their pool, with Wilson 95 % CIs")
+        art.table(hist, "gap:benchmark_pooled", "gap_benchmark_history",
+                  caption="Each split's results while it was the reported split, read from "
+                          "the tables committed then")
+    print(hist.to_string(index=False))
+    print(table.to_string(index=False))
+    first = hist.iloc[-1]
+    print(f"pooled first reports: {first.top1_hits}/{first.observable_cases} = "
+          f"{first.top1_accuracy:.2f} (Wilson 95 % CI {first.wilson_low:.2f}-"
+          f"{first.wilson_high:.2f})")
+    p = table.iloc[-1]
+    print(f"pooled top-1 accuracy ({p.role}): {p.top1_hits}/"
+          f"{p.observable_cases} = {p.top1_accuracy:.2f} (Wilson 95 % CI {p.wilson_low:.2f}-"
+          f"{p.wilson_high:.2f})")
 
 
 if __name__ == "__main__":

@@ -544,6 +544,39 @@ def test_benchmark_summary_counts_what_it_says():
     cm = B.confusion(rows)
     assert cm.loc["vent_discharge", "wind_ventilation"] == 1
     assert cm.loc["leakage", "leakage"] == 1 and cm.loc["out-of-library", "leakage"] == 1
+    # the headline pools the splits' observable cases, with a Wilson CI of the pooled count
+    from glaudit.stats import wilson_ci
+
+    p = B.pooled({"development": rows, "reported": rows}, B.Settings()).set_index("split")
+    assert tuple(p.loc["pooled", ["observable_cases", "top1_hits", "top1_strict_hits"]]) == \
+        (8, 4, 2)
+    assert (p.loc["pooled", "wilson_low"], p.loc["pooled", "wilson_high"]) == \
+        pytest.approx(wilson_ci(4, 8))
+    assert tuple(p.loc["pooled", ["null_false_positives", "null_cases"]]) == (2, 2)
+    assert p.loc["reported", "role"].startswith("reported")
+
+
+def test_wilson_interval_of_a_proportion():
+    from glaudit.stats import wilson_ci
+
+    lo, hi = wilson_ci(532, 606)
+    assert (round(lo, 3), round(hi, 3)) == (0.849, 0.902)
+    lo, hi = wilson_ci(10, 10)
+    assert hi == pytest.approx(1.0) and 0.69 < lo < 0.73
+    assert all(np.isnan(wilson_ci(0, 0)))
+
+
+def test_benchmark_history_reads_each_first_report_from_git():
+    B = _benchmark()
+    from glaudit import paths
+
+    if not (paths.ROOT / ".git").exists():
+        pytest.skip("the history is read from the repository's git history")
+    h = B.history()
+    first = h[h.run.str.startswith("first report")]
+    assert set(first.split) == set(B.SPLITS) - {"tuning", "reported"}
+    assert h.iloc[-1].top1_hits == first.top1_hits.sum()
+    assert h.iloc[-1].observable_cases == first.observable_cases.sum()
 
 
 def test_a_mistyped_half_is_refused(ctx):

@@ -44,7 +44,7 @@ def test_site_has_an_index_a_page_per_notebook_and_per_artifact(site):
     index = (out / "index.html").read_text()
     for stem in pages:
         assert f"notebooks/{stem}.html" in index
-    assert (out / "artifacts" / "S13.html").is_file() and "holds" in index or "differs" in index
+    assert (out / "artifacts" / "S13.html").is_file() and "holds" in index or "inconclusive" in index
     for p in out.rglob("*.html"):
         text = p.read_text()
         assert str(root) not in text and "/work/" not in text, f"machine path in {p}"
@@ -163,9 +163,9 @@ def test_artifacts_made_by_a_script_are_listed_and_link_to_the_script(tmp_path):
     assert "<h2>Contents</h2>" in index and "href='#00_data'" in index and "id='00_data'" in index
     assert "href='#scripts'" in index
     claims = pd.DataFrame({"artifact": ["a", "b"], "notebook": ["00_data"] * 2,
-                           "verdict": ["holds", "differs"], "claim": ["x", "y"],
+                           "verdict": ["holds", "contradicted"], "claim": ["x", "y"],
                            "preprint": [1, 2], "ours": [1, 3], "reason": ["", ""]})
-    assert " — 1 holds, 1 differs" in report_site._index(
+    assert " — 1 holds, 1 contradicted" in report_site._index(
         [("00_data", "Data", "What data?", [])], claims, {"00_data"})
     assert not report_site._is_notebook("benchmarks/gap_benchmark.py")
     assert report_site._is_notebook("11_sim2real_gap")

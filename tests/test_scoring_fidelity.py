@@ -169,19 +169,6 @@ def test_a_trace_written_before_the_weather_columns_is_re_made(tmp_path):
     assert trace_is_current(p)
 
 
-def test_verdicts_change_when_their_input_crosses_the_tolerance():
-    row = {"status": "tested", "rho": 0.6, "ci_low": 0.1, "ci_high": 0.9}
-    assert S.bridge_verdict(row, 0.829)[0] == "holds"
-    assert S.bridge_verdict({**row, "ci_high": 0.8}, 0.829)[0] == "differs"
-    assert S.bridge_verdict({**row, "rho": -0.2, "ci_low": -0.9}, 0.829)[0] == "differs"
-    assert S.bridge_verdict({**row, "status": "no data"}, 0.829)[0] == "untestable here"
-    assert F.delta_verdict(0.10, 0.04, 0.18)[0] == "holds"
-    assert F.delta_verdict(0.10, 0.06, 0.18)[0] == "differs"
-    assert F.delta_verdict(-0.10, 0.01, 0.18)[0] == "differs"
-    assert F.tie_verdict(0.015, 0.001)[0] == "holds"
-    assert F.tie_verdict(0.025, 0.001)[0] == "differs"
-
-
 def test_the_preprint_gate_needs_improvement_on_most_contexts_and_the_guard():
     from types import SimpleNamespace
 

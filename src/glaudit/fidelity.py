@@ -222,34 +222,3 @@ def summarise(fits: pd.DataFrame, configs: tuple[str, str] = ("component", "scal
         row["n_seeds"] = int(len(delta))
         rows.append(row)
     return pd.DataFrame(rows)
-
-
-#: Standard errors a seed-paired difference must clear to count as a direction.
-K_SE = 2.0
-
-
-def delta_verdict(delta: float, se: float, preprint_delta: float, k: float = K_SE
-                  ) -> tuple[str, str]:
-    """Verdict on a preprint R² difference (component − scalar), tolerance fixed in advance:
-    ``holds`` when ours has the preprint's sign and clears ``k`` seed standard errors;
-    ``differs`` when it is within seed noise or has the opposite sign; ``untestable here`` when
-    it could not be computed (fewer than two seeds)."""
-    if not (np.isfinite(delta) and np.isfinite(se)):
-        return "untestable here", "fewer than two paired seeds"
-    if abs(delta) <= k * se:
-        return "differs", f"within seed noise (|{delta:+.3f}| <= {k:g} se = {k * se:.3f})"
-    if np.sign(delta) != np.sign(preprint_delta):
-        return "differs", f"opposite sign (ours {delta:+.3f}, preprint {preprint_delta:+.3f})"
-    return "holds", f"same sign, beyond {k:g} se ({delta:+.3f} vs se {se:.3f})"
-
-
-def tie_verdict(delta: float, se: float, tolerance: float = 0.02, k: float = K_SE
-                ) -> tuple[str, str]:
-    """Verdict on a preprint "near tie" (Table S10): ``holds`` when the seed-paired difference
-    is within max(k se, ``tolerance``) of zero, else ``differs``."""
-    if not (np.isfinite(delta) and np.isfinite(se)):
-        return "untestable here", "fewer than two paired seeds"
-    bound = max(k * se, tolerance)
-    if abs(delta) <= bound:
-        return "holds", f"|{delta:+.3f}| <= {bound:.3f}"
-    return "differs", f"|{delta:+.3f}| > {bound:.3f}"

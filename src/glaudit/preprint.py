@@ -90,6 +90,8 @@ S11 = {("component", 2): (3, 0.920, 0.0304), ("component", 3): (3, 0.934, 0.0240
 #: Table S6: original (aggregation-contaminated) W1 per component.
 S6_ORIGINAL_W1 = {"Temperature comfort": 5.043, "Temperature direction": 0.900,
                   "CO2 direction": 0.694, "Actuation proxy": 0.532, "Humidity/VPD": 0.466}
+#: Results text: after scale matching the temperature-comfort W1 is 0.07-0.10 reward units.
+S6_MATCHED_RANGE = (0.07, 0.10)
 #: Table S7 counts: validation rows improved by the candidate and rows degrading > 1 °C.
 S7_ROLLOUT_IMPROVED = (7, 7)
 S7_GUARD_DEGRADED = (0, 7)

@@ -274,22 +274,3 @@ def why_not_computable(comput: pd.DataFrame, dataset_name: str, score: str) -> s
         return ""
     what = "; ".join(f"{r.component} lacks {r.missing}" for r in bad.itertuples())
     return f"not computable here, no channel logged by every team ({what})"
-
-
-# ------------------------------------------------------------------ verdicts
-def bridge_verdict(row: pd.Series | dict, preprint_rho: float | None) -> tuple[str, str]:
-    """Verdict on one preprint correlation, with the tolerance fixed before the comparison:
-    ``holds`` when our rho has the preprint's sign (or is 0) and the preprint's rho lies inside
-    our 95 % bootstrap CI; ``differs`` otherwise; ``untestable here`` when we could not test
-    the row (the reason is the row's status). With six teams the CI is wide, so ``holds`` means
-    "consistent within team-sampling noise", not "confirmed"."""
-    if preprint_rho is None:
-        return "untestable here", "the preprint reports no value"
-    if row["status"] != "tested":
-        return "untestable here", str(row["status"])
-    rho, lo, hi = float(row["rho"]), float(row["ci_low"]), float(row["ci_high"])
-    if rho != 0 and np.sign(rho) != np.sign(preprint_rho):
-        return "differs", f"opposite sign (ours {rho:+.3f}, preprint {preprint_rho:+.3f})"
-    if not lo <= preprint_rho <= hi:
-        return "differs", f"preprint rho {preprint_rho:.3f} outside our 95% CI [{lo:.3f}, {hi:.3f}]"
-    return "holds", f"same sign; preprint rho inside our 95% CI [{lo:.3f}, {hi:.3f}]"

@@ -39,7 +39,7 @@ _STYLE = """
 body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;max-width:1100px;margin:2em auto;
 padding:0 1em;color:#222;line-height:1.45}
 table{border-collapse:collapse;font-size:0.85em}td,th{border:1px solid #ccc;padding:2px 6px}
-th{background:#f3f3f3}.holds{color:#1b7837;font-weight:600}.differs{color:#b2182b;font-weight:600}
+th{background:#f3f3f3}.holds{color:#1b7837;font-weight:600}.contradicted{color:#b2182b;font-weight:600}.inconclusive{color:#8c6d1f;font-weight:600}
 .untestable{color:#666;font-weight:600}nav{margin-bottom:1em}img{max-width:100%}
 .output_stderr{display:none}
 .cell{margin:0.6em 0;max-width:100%}.input_area pre{background:#f7f7f7;padding:0.5em;
@@ -128,7 +128,7 @@ def _scrub_notebook(nb, prefixes: list[tuple[str, str]]):
 
 
 def _verdict_class(v: str) -> str:
-    return {"holds": "holds", "differs": "differs"}.get(v, "untestable")
+    return v if v in ("holds", "contradicted", "inconclusive") else "untestable"
 
 
 def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *,
@@ -321,7 +321,7 @@ def _claims_table(c: pd.DataFrame) -> str:
 
 
 def _verdict_counts(c: pd.DataFrame) -> str:
-    """`` — 3 holds, 2 differs`` for a notebook's claims ('' without any)."""
+    """`` — 3 holds, 2 inconclusive`` for a notebook's claims ('' without any)."""
     if c.empty:
         return ""
     return " — " + html.escape(", ".join(f"{n} {v}" for v, n in c["verdict"].value_counts()

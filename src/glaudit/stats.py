@@ -2,7 +2,8 @@
 
 Thin wrappers over scipy.stats with the choices stated: Spearman's rho with an *exact*
 permutation p-value (all n! orderings for n <= 8, else a seeded Monte Carlo), percentile
-bootstrap CIs with a fixed seed, Benjamini–Hochberg FDR, and Wasserstein-1.
+bootstrap CIs with a fixed seed, Wilson intervals for proportions, Benjamini–Hochberg FDR, and
+Wasserstein-1.
 """
 from __future__ import annotations
 
@@ -82,6 +83,15 @@ def bootstrap_ci(x, y, *, confidence: float = 0.95, n_resamples: int = 9999,
                           method="percentile", confidence_level=confidence,
                           n_resamples=n_resamples, random_state=seed)
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def wilson_ci(successes: int, trials: int, *, confidence: float = 0.95
+              ) -> tuple[float, float]:
+    """Wilson score interval of a proportion ``successes / trials`` (scipy's binomtest)."""
+    if trials <= 0:
+        return float("nan"), float("nan")
+    ci = stats.binomtest(int(successes), int(trials)).proportion_ci(confidence, method="wilson")
+    return float(ci.low), float(ci.high)
 
 
 def bh_fdr(pvalues) -> np.ndarray:
