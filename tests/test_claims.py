@@ -162,7 +162,8 @@ def test_every_verdict_is_in_the_vocabulary_and_holds_never_spans_zero():
         m = re.search(r"\[([-+][\d.]+), ([-+][\d.]+)\]", r.ours)
         if m and "rho" not in r.ours:  # an interval of a direction or a tie
             lo, hi = float(m.group(1)), float(m.group(2))
-            assert not (lo < 0 < hi) or "equivalence" in r.rule, r.id
+            # a tie, or a claim that the sign is not established, holds with zero inside
+            assert not (lo < 0 < hi) or "equivalence" in r.rule or "holds zero" in r.rule, r.id
 
 
 def test_claims_cli_prints_json_records(capsys):

@@ -10,6 +10,7 @@ import shutil
 import threading
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from glaudit import paths
@@ -175,3 +176,17 @@ def test_the_committed_site_reads_in_a_browser():
     """The committed report (``docs/``, the paper profile's site) passes the same checks as a
     fresh one: it is what readers open."""
     _browse_site(paths.ROOT / "docs", 30, 20)
+
+
+def test_index_headlines_come_from_the_committed_tables(tmp_path):
+    pd.DataFrame({"split": ["reported", "pooled"], "role": ["reported", "current engine, 2 splits"],
+                  "observable_cases": [70, 147], "top1_hits": [61, 129],
+                  "top1_accuracy": [0.871, 0.8776], "wilson_low": [0.77, 0.8148],
+                  "wilson_high": [0.93, 0.9211], "null_false_positives": [0, 0],
+                  "null_cases": [6, 12], "ool_attributed": [0, 0], "ool_cases": [6, 12]}
+                 ).to_csv(tmp_path / "gap_benchmark_pooled.csv", index=False)
+    h = report_site.headlines(tmp_path)
+    assert len(h) == 1 and "129 of 147" in h[0] and "0.81 to 0.92" in h[0]
+    assert report_site.headlines(tmp_path / "none") == []
+    on_paper = " ".join(report_site.headlines(paths.TABLES))
+    assert "gap:benchmark_pooled" in on_paper and "gap:facilities" in on_paper

@@ -46,6 +46,7 @@ from glaudit import preprint as PP
 from glaudit.calibrate import near_bounds
 from glaudit.data import csvio
 from glaudit.reproduce import atomic_write, read_manifest
+from glaudit.tolerances import tolerance
 
 HOLDS, CONTRADICTED, INCONCLUSIVE, UNTESTABLE = "holds", "contradicted", "inconclusive", \
     "untestable"
@@ -57,6 +58,10 @@ TIE_MARGIN_R2 = 0.02
 #: Chance that one parameter placed uniformly in its range lies within 5 % of the range from
 #: either bound (:func:`glaudit.calibrate.near_bounds`): the null of the near-bounds claim.
 NEAR_BOUND_CHANCE = 0.10
+#: Multiples of a column's reproduction tolerance (:mod:`glaudit.tolerances`) within which a
+#: difference is not taken as evidence: a re-made table may move every cell by up to one
+#: tolerance, so a verdict is read outside twice that band.
+TOLERANCE_MARGIN = 2.0
 #: A quantity is judged significant at this level (exact permutation p of a rank correlation;
 #: binomial p of a near-bound count).
 ALPHA = 0.05
@@ -186,6 +191,15 @@ def welch_interval(diff: float, sd_a: float, sd_b: float, n_a: int, n_b: int,
     df = (va + vb) ** 2 / (va ** 2 / (n_a - 1) + vb ** 2 / (n_b - 1)) \
         if n_a > 1 and n_b > 1 and va + vb > 0 else np.nan
     return t_interval(diff, se, df, f"{how}, Welch, n = {n_a} and {n_b}")
+
+
+def widened(iv: Interval, tol: float) -> Interval:
+    """``iv`` widened by a reproduction tolerance (:mod:`glaudit.tolerances`) on both sides:
+    a systematic shift of every input within the tolerance cannot carry the verdict."""
+    if not tol:
+        return iv
+    return Interval(iv.estimate, iv.low - tol, iv.high + tol,
+                    f"{iv.how}, widened by the reproduction tolerance {tol:g}")
 
 
 # ------------------------------------------------------------------ rules
@@ -436,7 +450,8 @@ def _w1(scale: str, pre_key: str):
                      a=t["w1_default"].astype(float), b=t["w1_candidate"].astype(float)) \
             .groupby(["window", "component"])[["d", "a", "b"]].mean()
         pa, pb = PP.WASSERSTEIN[pre_key]
-        iv = mean_interval(w["d"], "over window x component rows")
+        iv = widened(mean_interval(w["d"], "over window x component rows"),
+                     TOLERANCE_MARGIN * tolerance("ext_comparability_rows.csv", "w1_candidate"))
         v = direction(iv, pa - pb, f"mean {scale} W1, default minus candidate",
                       comparable=False)
         return Verdict(f"{w['a'].mean():.4f} -> {w['b'].mean():.4f}; difference {v.ours}",
@@ -516,9 +531,14 @@ for _col, _key, _what in (("delta_J", "delta_J", "validation J"),
                           ("delta_RH_rmse", "delta_RH_rmse", "validation RH RMSE"),
                           ("delta_CO2_rmse", "delta_CO2_rmse", "validation CO2 RMSE")):
     def _cal(T, _col=_col, _key=_key, _what=_what):
-        w = _calibration_windows(T)
-        return direction(mean_interval(w[_col], "over calibration windows"),
-                         PP.CALIBRATION_GATES_MEAN[_key],
+        w = _calibration_windows(T)[_col].dropna()
+        # the estimate is the table's mean row (reproducible to its tighter tolerance; each
+        # window under both identical policies), the spread over the unique windows its se
+        mean = float(row(T.need(_GATES, "06_calibration"), "context", "Mean", _GATES)[_col])
+        iv = t_interval(mean, float(w.std(ddof=1) / np.sqrt(len(w))), len(w) - 1,
+                        f"over calibration windows, n = {len(w)}") if len(w) > 1 else \
+            Interval(mean, np.nan, np.nan, "fewer than two windows")
+        return direction(iv, PP.CALIBRATION_GATES_MEAN[_key],
                          f"mean improvement of {_what} over default (positive = better)",
                          comparable=False)
     register(Claim(f"calibration.{_col}", "tab:calibration_first_gates", "06_calibration",
@@ -565,12 +585,21 @@ def _row_support(T):
     a, b = t["w1_default"].astype(float), t["w1_candidate"].astype(float)
     t = t.assign(a=a, b=b).groupby(["window", "component", "scale"])[["a", "b"]].mean()
     informative = t[~((t["a"] == 0) & (t["b"] == 0))]
-    imp = int((informative["b"] < informative["a"]).sum())
+    tol = TOLERANCE_MARGIN * tolerance("ext_comparability_rows.csv", "w1_candidate")
+    imp = int((informative["b"] < informative["a"] - tol).sum())
+    worse = int((informative["b"] > informative["a"] + tol).sum())
     n = len(informative)
-    return exact(imp * 2 > n, True, "more than half of the informative rows improve",
-                 ours_text=f"{imp}/{n} (window, component, scale) rows improve",
-                 theirs_text=f"{PP.WASSERSTEIN['rows_improved'][0]}/"
-                             f"{PP.WASSERSTEIN['rows_improved'][1]} rows (its own rows)")
+    ours = (f"{imp}/{n} (window, component, scale) rows improve, {worse} worsen, "
+            f"{n - imp - worse} within the reproduction tolerance")
+    pre = (f"{PP.WASSERSTEIN['rows_improved'][0]}/{PP.WASSERSTEIN['rows_improved'][1]} rows "
+           "(its own rows)")
+    if imp * 2 > n:
+        return Verdict(ours, pre, HOLDS, "more than half of the informative rows improve")
+    if worse * 2 >= n:
+        return Verdict(ours, pre, CONTRADICTED, "at least half of the informative rows worsen "
+                       "beyond the reproduction tolerance")
+    return Verdict(ours, pre, INCONCLUSIVE, "neither half improves nor half worsens beyond the "
+                   f"reproduction tolerance ({tol:g})")
 
 
 def _four_contexts(T):

@@ -199,7 +199,8 @@ def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *
             _artifact_page(site, aid, es, figures_dir, tables_dir, claims)
             if not _is_notebook(es[0]["notebook"]):
                 scripts.setdefault(es[0]["notebook"], []).append(aid)
-        (site / "index.html").write_text(_index(rows, claims, {r[0] for r in rows}, scripts))
+        (site / "index.html").write_text(_index(rows, claims, {r[0] for r in rows}, scripts,
+                                                headlines(Path(tables_dir))))
     return Path(out)
 
 
@@ -333,17 +334,51 @@ def _artifact_links(ids) -> str:
     return ", ".join(f"<a href='artifacts/{_slug(a)}.html'>{html.escape(a)}</a>" for a in ids)
 
 
+def headlines(tables_dir: Path) -> list[str]:
+    """HTML paragraphs for the index, each from a committed table when it is there: the gap
+    benchmark's pooled top-1 (``gap_benchmark_pooled``) and the real greenhouses' held-out gap
+    per edition (``gap_facilities``)."""
+    out = []
+    pooled = tables_dir / "gap_benchmark_pooled.csv"
+    if pooled.is_file():
+        p = pd.read_csv(pooled).set_index("split").loc["pooled"]
+        out.append(f"<p><b>Gap diagnosis on withheld-effect twins</b> "
+                   f"(<a href='artifacts/{_slug('gap:benchmark_pooled')}.html'>"
+                   f"gap:benchmark_pooled</a>): the right effect named on {int(p.top1_hits)} "
+                   f"of {int(p.observable_cases)} observable twins, {p.top1_accuracy:.2f} "
+                   f"(Wilson 95 % CI {p.wilson_low:.2f} to {p.wilson_high:.2f}; "
+                   f"{html.escape(str(p.role))}); null twins with a supported effect "
+                   f"{int(p.null_false_positives)} of {int(p.null_cases)}; out-of-library "
+                   f"twins attributed {int(p.ool_attributed)} of {int(p.ool_cases)}.</p>")
+    fac = tables_dir / "gap_facilities.csv"
+    if fac.is_file():
+        f = pd.read_csv(fac)
+        f = f[(f["quantity"] == "J") & (f["channel"] == "all")]
+        rows = "".join(f"<tr><td>{html.escape(str(r.source))}</td><td>{int(r.windows)}</td>"
+                       f"<td>{r.gl_gym:.2f}</td><td>{r.grounded:.2f}</td>"
+                       f"<td>{r.after_effects:.2f}</td></tr>" for r in f.itertuples())
+        out.append("<p><b>The real AGC greenhouses' gap</b> (<a href='artifacts/"
+                   f"{_slug('gap:facilities')}.html'>gap:facilities</a>; median held-out J "
+                   "per edition: GreenLight with gl-gym's inputs, with the inputs the logs "
+                   "measure, and after the selected effects)</p><table><tr><th>edition</th>"
+                   "<th>windows</th><th>gl-gym inputs</th><th>grounded inputs</th>"
+                   f"<th>after effects</th></tr>{rows}</table>")
+    return out
+
+
 def _index(rows, claims: pd.DataFrame, stems: set[str],
-           scripts: dict[str, list[str]] | None = None) -> str:
-    """The site's front page: per notebook its question, artifacts and claims; then the
-    artifacts made by scripts (``scripts``: script path -> artifact ids), e.g. the gap
+           scripts: dict[str, list[str]] | None = None,
+           headline: list[str] | None = None) -> str:
+    """The site's front page: the claims' verdict counts and the ``headline`` paragraphs
+    (:func:`headlines`), a table of contents, per notebook its question, artifacts and claims;
+    then the artifacts made by scripts (``scripts``: script path -> artifact ids), e.g. the gap
     diagnosis's withheld-effect benchmark."""
     counts = claims["verdict"].value_counts()
     parts = ["<h1>glaudit — calibration-first reward-component auditing, reproduced</h1>",
              "<p>The executed notebooks of one profile, their artifacts, and every claim of the "
-             "preprint with our value and its verdict. "
+             "preprint with our value and its verdict. <b>"
              + html.escape(", ".join(f"{n} {v}" for v, n in counts.items()))
-             + f" of {len(claims)} claims.</p>"]
+             + f" of {len(claims)} claims.</b></p>", *(headline or [])]
     toc = "".join(f"<li><a href='#{html.escape(stem)}'>{html.escape(title or stem)}</a>"
                   f"{_verdict_counts(claims[claims['notebook'] == stem])}</li>"
                   for stem, title, _, _ in rows)
