@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.glaudit-installed
 PYTEST_ARGS ?=
 
-.PHONY: venv reproduce smoke test check check-reproduce report clean-build
+.PHONY: venv reproduce smoke tutorial test check check-reproduce report clean-build
 venv: $(STAMP)
 
 $(STAMP): requirements.lock pyproject.toml
@@ -25,6 +25,10 @@ reproduce: venv
 
 smoke: venv
 	$(BIN)/glaudit reproduce --profile smoke
+
+# the tutorial, executed with its answers filled in (about 20 s), into build/smoke/notebooks/
+tutorial: venv
+	$(BIN)/glaudit reproduce --profile smoke --only tutorial_reward_audit
 
 check: venv
 	$(BIN)/glaudit data check

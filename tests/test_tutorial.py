@@ -14,7 +14,7 @@ def test_an_unanswered_exercise_stops_with_a_hint(mirror, tmp_path, monkeypatch)
         pm.execute_notebook(str(nb), str(tmp_path / "out.ipynb"), parameters={"solutions": False},
                             kernel_name="python3", cwd=str(nb.parent), progress_bar=False)
     assert exc.value.ename == "WrongAnswer"
-    assert "which row has the largest sum" in exc.value.evalue
+    assert "is the setpoint chosen by the day flag" in exc.value.evalue
 
 
 def test_the_tutorial_runs_in_the_smoke_profile_with_its_solutions(smoke_build):
