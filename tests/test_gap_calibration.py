@@ -68,3 +68,18 @@ def test_guard_breakdown_names_the_effect_and_context_that_break_the_guard():
     assert by.loc["pipe_coupling", "guard_breaking_contexts"] == ctx.id
     assert by.loc["outdoor_co2", "guard_breaking_contexts"] == "-"
     assert by.loc["all together", "guard_breaking_contexts"] == ctx.id
+
+
+def test_the_gate_counts_windows_not_their_missing_data_policies():
+    ids = ["agc1/A/d001/impute", "agc1/A/d001/exclude", "agc1/B/d001/impute",
+           "agc1/B/d001/exclude", "agc2/C/d005/impute"]
+    d = pd.DataFrame({"context": ids, "validation_J": 1.0, "validation_rmse_t": 2.0})
+    c = d.assign(validation_J=[0.9, 0.9, 1.1, 1.1, 0.8])
+    g = gates.gate_from(d, c)
+    assert (g.improved, g.windows) == (2, 3) and g.passed
+    assert gates.window_of("agc1/A/d001/exclude") == "agc1/A/d001"
+    assert gates.window_of("my_logs") == "my_logs"
+    # one policy's replay failing fails its window
+    c2 = c.assign(validation_J=[0.9, np.nan, 1.1, 1.1, 0.8])
+    assert gates.gate_from(d, c2).improved == 1
+    assert "2/3 windows" in g.reason

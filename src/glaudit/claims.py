@@ -45,6 +45,7 @@ from glaudit import paths
 from glaudit import preprint as PP
 from glaudit.calibrate import near_bounds
 from glaudit.data import csvio
+from glaudit.gates import GUARD_C, window_of
 from glaudit.reproduce import atomic_write, read_manifest
 from glaudit.tolerances import tolerance
 
@@ -310,7 +311,7 @@ def _windows(t: pd.DataFrame, value_columns: list[str]) -> pd.DataFrame:
     """Per-context rows collapsed to one per calibration window (the context id without its
     missing-data policy), the mean over policies; the ``Mean`` summary row dropped."""
     t = t[t["context"].astype(str) != "Mean"].copy()
-    t["window"] = t["context"].astype(str).str.rsplit("/", n=1).str[0]
+    t["window"] = t["context"].map(window_of)
     for c in value_columns:
         t[c] = t[c].astype(float)
     return t.groupby("window", sort=True)[value_columns].mean()
@@ -445,7 +446,7 @@ def _w1(scale: str, pre_key: str):
         t = t[t["scale"].astype(str) == scale].copy()
         if not len(t):
             raise Missing(f"ext_comparability_rows.csv has no {scale} rows")
-        t["window"] = t["context"].astype(str).str.rsplit("/", n=1).str[0]
+        t["window"] = t["context"].map(window_of)
         w = t.assign(d=t["w1_default"].astype(float) - t["w1_candidate"].astype(float),
                      a=t["w1_default"].astype(float), b=t["w1_candidate"].astype(float)) \
             .groupby(["window", "component"])[["d", "a", "b"]].mean()
@@ -552,8 +553,6 @@ for _col, _key, _what in (("delta_J", "delta_J", "validation J"),
 def _gate_counts(T) -> tuple[int, int, int]:
     """Windows whose validation J improves, windows whose temperature RMSE worsens by more than
     the guard, and windows."""
-    from glaudit.gates import GUARD_C
-
     w = _calibration_windows(T)
     worse = int((w["candidate_T_rmse"] - w["default_T_rmse"] > GUARD_C).sum())
     return int((w["delta_J"] > 0).sum()), worse, len(w)
@@ -581,7 +580,7 @@ def _guard(T):
 
 def _row_support(T):
     t = T.need("ext_comparability_rows", "05_comparability").copy()
-    t["window"] = t["context"].astype(str).str.rsplit("/", n=1).str[0]
+    t["window"] = t["context"].map(window_of)
     a, b = t["w1_default"].astype(float), t["w1_candidate"].astype(float)
     t = t.assign(a=a, b=b).groupby(["window", "component", "scale"])[["a", "b"]].mean()
     informative = t[~((t["a"] == 0) & (t["b"] == 0))]

@@ -132,8 +132,12 @@ def calibration_first_gates(gates: pd.DataFrame, dist: pd.DataFrame, gate) -> pd
     W1, E1 row support, and the gate they make. ``gates`` is
     :func:`glaudit.calibrate.gates_table` (without its mean row), ``dist`` the per-context
     W1 rows of :func:`distances`, ``gate`` a :class:`glaudit.gates.GateResult`."""
-    n = len(gates)
-    worse = int((gates["candidate_T_rmse"] - gates["default_T_rmse"] > GUARD_C).sum())
+    from glaudit.gates import window_of
+
+    by_window = gates.assign(window=gates["context"].map(window_of),
+                             worse_T=gates["candidate_T_rmse"] - gates["default_T_rmse"])
+    n = by_window["window"].nunique()
+    worse = int((by_window.groupby("window")["worse_T"].max() > GUARD_C).sum())
     w1 = dist.groupby("scale")[["w1_default", "w1_candidate"]].mean()
     informative = ~((dist["w1_default"] == 0) & (dist["w1_candidate"] == 0))
     imp, n_inf = int(dist.loc[informative, "improved"].sum()), int(informative.sum())
@@ -141,10 +145,11 @@ def calibration_first_gates(gates: pd.DataFrame, dist: pd.DataFrame, gate) -> pd
     pi, pn = preprint.S7_ROLLOUT_IMPROVED
     pg, pgn = preprint.S7_GUARD_DEGRADED
     rows = [
-        ("C4b state rollout", "paired validation objective (J) improves on most contexts",
-         f"{gate.improved}/{n} contexts improve", gate.improved * 2 > n, f"{pi}/{pn} rows improve"),
+        ("C4b state rollout", "paired validation objective (J) improves on most windows",
+         f"{gate.improved}/{gate.windows} windows improve", gate.improved * 2 > gate.windows,
+         f"{pi}/{pn} rows improve"),
         ("C4b temperature guard", f"validation Tair RMSE degrades by > {GUARD_C:g} °C",
-         f"{worse}/{n} contexts degrade", worse == 0, f"{pg}/{pgn} rows degrade"),
+         f"{worse}/{n} windows degrade", worse == 0, f"{pg}/{pgn} rows degrade"),
         ("E1 timestep components", "mean real-log-simulator W1, default -> candidate",
          f"{w1.loc['timestep', 'w1_default']:.5f} -> {w1.loc['timestep', 'w1_candidate']:.5f}",
          bool(w1.loc["timestep", "w1_candidate"] < w1.loc["timestep", "w1_default"]),

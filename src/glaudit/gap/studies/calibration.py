@@ -143,7 +143,7 @@ def variant_row(name: str, how: str, default: pd.DataFrame, frame: pd.DataFrame)
     d = default.set_index("context")
     c = frame.set_index("context").reindex(d.index)
     worst_t = float((c["validation_rmse_t"] - d["validation_rmse_t"]).max())
-    return {"variant": name, "how": how, "contexts": g.contexts, "improved": g.improved,
+    return {"variant": name, "how": how, "windows": g.windows, "improved": g.improved,
             "mean_validation_J": float(c["validation_J"].mean()),
             "mean_delta_J": g.mean_delta_j,
             "mean_delta_T_rmse": float((d["validation_rmse_t"] - c["validation_rmse_t"]).mean()),
