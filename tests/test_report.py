@@ -190,3 +190,17 @@ def test_index_headlines_come_from_the_committed_tables(tmp_path):
     assert report_site.headlines(tmp_path / "none") == []
     on_paper = " ".join(report_site.headlines(paths.TABLES))
     assert "gap:benchmark_pooled" in on_paper and "gap:facilities" in on_paper
+
+
+def test_a_figure_page_lists_the_claims_of_the_artifact_it_shows(tmp_path):
+    claims = pd.DataFrame({"artifact": ["S12"], "notebook": ["03_co2_timing"],
+                           "verdict": ["inconclusive"], "claim": ["the CO2 contrast"],
+                           "preprint": ["+0.015"], "ours": ["+0.041"], "reason": ["one replay"]})
+    site = tmp_path / "site"
+    for d in ("artifacts", "figures"):
+        (site / d).mkdir(parents=True)
+    entries = [{"id": "fig:co2_bins", "path": "figures/fig_co2_bins.png",
+                "notebook": "03_co2_timing", "profile": "paper", "commit": "abc"}]
+    report_site._artifact_page(site, "fig:co2_bins", entries, tmp_path, tmp_path, claims)
+    page = (site / "artifacts" / "fig_co2_bins.html").read_text()
+    assert "href='S12.html'" in page and "the CO2 contrast" in page and "inconclusive" in page

@@ -282,9 +282,15 @@ def _artifact_page(site: Path, aid: str, entries: list[dict], figures_dir: Path,
                          + df.head(MAX_TABLE_ROWS).to_html(index=False, na_rep="", border=0)
                          + "</div>")
     c = claims[claims["artifact"] == aid]
+    shown = CL.SHOWS.get(aid)
     if len(c):
         parts.append("<h2>Claims</h2><div class='artifact-table'>" + _claims_table(c)
                      + "</div>")
+    elif shown and (claims["artifact"] == shown).any():
+        parts.append(f"<h2>Claims</h2><p>This artifact shows the numbers of <a href='"
+                     f"{_slug(shown)}.html'>{html.escape(shown)}</a>; its claims:</p>"
+                     "<div class='artifact-table'>"
+                     + _claims_table(claims[claims["artifact"] == shown]) + "</div>")
     (site / "artifacts" / f"{_slug(aid)}.html").write_text(_page(aid, "".join(parts), depth=1))
 
 
