@@ -293,6 +293,7 @@ def cmd_diagnose(a) -> int:
     from glaudit.data.store import open_store
     from glaudit.gap import output
     from glaudit.gap.diagnose import Settings, diagnose
+    from glaudit.gap.discover import with_discovery
     from glaudit.gap.effects import names
     from glaudit.safeio import check_output_directory, output_directory
 
@@ -312,6 +313,7 @@ def cmd_diagnose(a) -> int:
     with output_directory(a.out, force=a.force, inputs=inputs, protect=_source(a)) as tmp:
         diag = diagnose(ctx, Settings(effects=chosen, seed=a.seed, n_jobs=a.n_jobs),
                         source=source)
+        with_discovery(ctx, diag)
         output.write(diag, tmp)
     print_diagnosis(ctx.id, diag)
     print(f"wrote {a.out}/diagnosis.json")
@@ -356,6 +358,26 @@ def print_diagnosis(name: str, diag) -> None:
     if v.ambiguous:
         print(f"  ambiguous: {' or '.join(v.ambiguous)} (the window cannot tell them apart; "
               "neither is supported)")
+    print_discovery(diag.discovered)
+
+
+def print_discovery(found: dict | None) -> None:
+    """The discovery stage's lines of the summary (nothing for a diagnosis without it)."""
+    if not found:
+        return
+    if not found.get("ran"):
+        print(f"  discovery beyond the library: {found['note']}")
+        return
+    if not found["found"]:
+        print(f"  discovery beyond the library: {found['note']}")
+        return
+    print(f"  discovered beyond the library (held-out shrinkage on top of the selection "
+          f"{found['heldout_shrinkage']:.1%}, CI {found['ci_low']:.1%} to "
+          f"{found['ci_high']:.1%}; a hypothesis, not a library effect):")
+    for t in found["terms"]:
+        print(f"    {t['balance']} source ~ {t['driver']} ({t['description']}): "
+              f"{t['coefficient']:.3g} {t['units']} (95 % CI {t['ci_low']:.3g} to "
+              f"{t['ci_high']:.3g})")
 
 
 def cmd_reproduce(a) -> int:

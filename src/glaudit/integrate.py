@@ -75,18 +75,40 @@ def compiler() -> str | None:
     return None
 
 
-def greenlight_dae():
+#: Extra sources a replay can add to the main compartment's balances (:data:`SOURCES` order,
+#: units per square metre of floor): heat into the air, water vapour, CO2. They enter GreenLight's
+#: derivatives of air temperature (state 2, divided by capAir, parameter 112), vapour pressure
+#: (state 15, divided by the vapour capacity mWater hAir / (R (T_air + 273.15)), GreenLight's
+#: a[35]) and CO2 concentration (state 0, divided by capCo2Air, parameter 122).
+SOURCES = ("heat_W_m2", "vapour_kg_m2_s", "co2_mg_m2_s")
+NS = len(SOURCES)
+
+
+def greenlight_dae(sources: bool = False):
     """GreenLight's ODE as a CasADi DAE function with the integrator's input and output names
     (t, x, z, p, u → ode, alg, quad, zero); ``p`` is the 10 weather values then the 208
-    parameters, as in gl-gym."""
+    parameters, as in gl-gym, and with ``sources`` then the three :data:`SOURCES` (a separate
+    function, so that a replay without sources runs the unchanged model)."""
     import casadi as ca
     from gl_gym.models.GreenLight.ode import ODE
 
     t, z = ca.SX.sym("t"), ca.SX.sym("z", 0)
-    x, u, p = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", ND + NP)
+    x, u = ca.SX.sym("x", NX), ca.SX.sym("u", NU)
+    p = ca.SX.sym("p", ND + NP + (NS if sources else 0))
+    w, par = p[:ND], p[ND:ND + NP]
+    ode = ODE(x, u, w, par)
+    name = "glaudit_greenlight_ode"
+    if sources:
+        s = p[ND + NP:]
+        cap_vp = par[38] * par[48] / (par[39] * (x[2] + 273.15))  # GreenLight's a[35], kg m-2 Pa-1
+        add = ca.SX.zeros(NX)
+        add[2] = s[0] / par[112]
+        add[15] = s[1] / cap_vp
+        add[0] = s[2] / par[122]
+        ode = ode + add
+        name += "_sources"
     empty = ca.SX(0, 1)
-    return ca.Function("glaudit_greenlight_ode", [t, x, z, p, u],
-                       [ODE(x, u, p[:ND], p[ND:]), empty, empty, empty],
+    return ca.Function(name, [t, x, z, p, u], [ode, empty, empty, empty],
                        ["t", "x", "z", "p", "u"], ["ode", "alg", "quad", "zero"],
                        {"is_diff_in": list(DIFFERENTIABLE)})
 
@@ -134,12 +156,13 @@ def compiled(fn, directory: Path | None = None):
     return ca.external(fn.name(), str(lib), {"is_diff_in": list(DIFFERENTIABLE)})
 
 
-@lru_cache(maxsize=4)
-def cvodes(dt: float, compile_model: bool = True):
+@lru_cache(maxsize=8)
+def cvodes(dt: float, compile_model: bool = True, sources: bool = False):
     """gl-gym's CVODES integrator over ``dt`` seconds (x0, u, p → xf), on the compiled model
-    when ``compile_model`` and a compiler is available, else on CasADi's interpreted one."""
+    when ``compile_model`` and a compiler is available, else on CasADi's interpreted one; with
+    ``sources``, on :func:`greenlight_dae` with the three extra source terms at the end of p."""
     import casadi as ca
 
-    dae = greenlight_dae()
+    dae = greenlight_dae(sources)
     oracle = (compiled(dae) if compile_model else None) or dae
     return ca.integrator("F", "cvodes", oracle, 0.0, dt, dict(CVODES_OPTIONS))

@@ -221,11 +221,13 @@ TARGET_ROWS = ("pipe", "heat_sp", "pipe_prescribed", "co2_sp", "use_co2_sp", "pi
                "grow_prescribed")
 
 
-@lru_cache(maxsize=4)
-def _step_function(method: str = DEFAULT_METHOD, dt: float = STEP_S):
+@lru_cache(maxsize=8)
+def _step_function(method: str = DEFAULT_METHOD, dt: float = STEP_S, sources: bool = False):
     """CasADi step G(x, u5, targets, d, p) -> (x_next, [uBoil, uCO2]) with the pipe
     prescription, the heating-setpoint rule and the CO2 proxy inside, integrated by ``method``
-    (see :data:`METHODS`)."""
+    (see :data:`METHODS`); with ``sources``, G(x, u5, targets, d, p, s) adds the three source
+    terms ``s`` (:data:`glaudit.integrate.SOURCES`) to the air's balances (on the reference
+    path too, by CasADi's interpreted CVODES on the same model: gl-gym's has no sources)."""
     import casadi as ca
 
     _check_method(method)
@@ -235,6 +237,12 @@ def _step_function(method: str = DEFAULT_METHOD, dt: float = STEP_S):
     d = ca.SX.sym("d", 10)
     p = ca.SX.sym("p", 208)
     x0, u = _logged_controls(x, uo, tg, d, p)
+    q_grow = ca.if_else(tg[6] > 0.5, grow_pipe_heat(x0, u, d, p), 0)
+    if sources:
+        s = ca.SX.sym("s", integrate.NS)
+        F = integrate.cvodes(dt, compile_model=method != "cvodes", sources=True)
+        xn = F(x0=x0, u=u, p=ca.vertcat(d, p, s))["xf"]
+        return ca.Function("Gs", [x, uo, tg, d, p, s], [xn, ca.vertcat(u[:2], q_grow)])
     if method == "cvodes":
         from gl_gym.models.GreenLight.utils import define_model
 
@@ -242,14 +250,13 @@ def _step_function(method: str = DEFAULT_METHOD, dt: float = STEP_S):
     else:
         F = integrate.cvodes(dt)
     xn = F(x0=x0, u=u, p=ca.vertcat(d, p))["xf"]
-    q_grow = ca.if_else(tg[6] > 0.5, grow_pipe_heat(x0, u, d, p), 0)
     return ca.Function("G", [x, uo, tg, d, p], [xn, ca.vertcat(u[:2], q_grow)])
 
 
 @lru_cache(maxsize=16)
-def _window_function(n: int, method: str = DEFAULT_METHOD):
+def _window_function(n: int, method: str = DEFAULT_METHOD, sources: bool = False):
     """The step function accumulated over ``n`` steps (built once per window length)."""
-    return _step_function(method).mapaccum(n)
+    return _step_function(method, sources=sources).mapaccum(n)
 
 
 def warm_up(n: int = 864, method: str = DEFAULT_METHOD) -> bool:
@@ -268,12 +275,18 @@ class Scenario:
       e.g. a larger CO2 capacity delivers more CO2 for the same logged dose;
     * ``weather``: functions ``d -> d`` on the (N, 10) disturbance matrix;
     * ``observe``: functions ``states -> states`` on the 5-min simulated climate before hourly
-      means are taken (sensor offsets and lags: what the logger would have recorded).
+      means are taken (sensor offsets and lags: what the logger would have recorded);
+    * ``sources``: functions ``d -> s`` from the (N, 10) disturbance matrix to (N, 3) extra
+      sources into the main compartment's air, held over each 5-min step: heat (W m-2), water
+      vapour (kg m-2 s-1), CO2 (mg m-2 s-1) (:data:`glaudit.integrate.SOURCES`), summed. Terms
+      outside the effect library: :mod:`glaudit.gap.discover` fits them, the benchmark's
+      driver twins withhold them.
     """
 
     params: dict = field(default_factory=dict)
     weather: list[Callable[[np.ndarray], np.ndarray]] = field(default_factory=list)
     observe: list[Callable[[pd.DataFrame], pd.DataFrame]] = field(default_factory=list)
+    sources: list[Callable[[np.ndarray], np.ndarray]] = field(default_factory=list)
 
 
 @dataclass
@@ -325,6 +338,7 @@ class _Inputs:
     d: np.ndarray          # (n, 10) weather
     p: np.ndarray          # (208,) integration parameters
     meta: dict
+    sources: np.ndarray | None = None   # (n, 3) extra sources (Scenario.sources), or None
 
 
 def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario,
@@ -375,8 +389,15 @@ def _prepare(ctx: Context, overrides: Mapping | None, scenario: Scenario,
             "inputs": grounding.mode(ctx), "grow_pipe_prescribed": bool(targets[6].any()),
             "lamp_power_W_m2": float(p[GL.ix.thetaLampMax]),
             "boiler_W_m2": float(p[GL.ix.pBoil] / p[GL.ix.aFlr])}
+    sources = None
+    if scenario.sources:
+        sources = np.zeros((n, integrate.NS))
+        for term in scenario.sources:
+            sources = sources + np.asarray(term(d), float).reshape(n, integrate.NS)
+        if not np.isfinite(sources).all():
+            return "input: a source term is not finite"
     return _Inputs(x0, u[["co2", "thscr", "vent", "lamp", "blscr"]].to_numpy().T, targets, d,
-                   p, meta)
+                   p, meta, sources)
 
 
 def _checked(X, B) -> tuple:
@@ -422,8 +443,12 @@ def _integrate(inp: _Inputs, method: str):
     raises, or the states are non-finite or blow up (|T_air| > 80 °C)."""
     try:
         with quiet_solver():
-            out = _window_function(len(inp.d), method)(
-                inp.x0, inp.controls, inp.targets, inp.d.T, inp.p)
+            if inp.sources is None:
+                out = _window_function(len(inp.d), method)(
+                    inp.x0, inp.controls, inp.targets, inp.d.T, inp.p)
+            else:
+                out = _window_function(len(inp.d), method, True)(
+                    inp.x0, inp.controls, inp.targets, inp.d.T, inp.p, inp.sources.T)
         return _checked(*out)
     except RuntimeError as exc:
         return (None, None), f"solver: {str(exc).splitlines()[0][:200]}"
@@ -438,7 +463,8 @@ def _integrate_many(batch: list[_Inputs], method: str, threads: int) -> list:
     """:func:`_integrate` of windows of one length in one threaded CasADi ``map`` call; when
     that call raises, each window is integrated alone so that one failure stays one failure."""
     n, m = len(batch[0].d), len(batch)
-    if threads <= 1 or m == 1:  # a one-thread map is slower than one call per window
+    if threads <= 1 or m == 1 or any(b.sources is not None for b in batch):
+        # a one-thread map is slower than one call per window
         return [_integrate(b, method) for b in batch]
     try:
         with quiet_solver():

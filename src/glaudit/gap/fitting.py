@@ -25,14 +25,42 @@ RAW_CACHE_SIZE = 2048
 _RAW: dict = {}
 
 
+#: Precision of what :func:`fingerprint` and :func:`frame_hash` hash: the grounded inputs'
+#: numbers to this many significant digits, the logged frames' numbers to this many decimals.
+#: Some grounded inputs are derived by replays (the rail-pipe length that closes the logged
+#: heating energy, found to about 1e-9 relative), and the hourly means of 5-min logs are sums
+#: whose last bits follow the CPU's vector width; hashed in full, every machine would give other
+#: keys, and a fresh clone would recompute every committed diagnosis.
+FINGERPRINT_DIGITS = 6
+
+
+def _rounded(obj):
+    if isinstance(obj, float):
+        return float(f"{obj:.{FINGERPRINT_DIGITS}g}")
+    if isinstance(obj, dict):
+        return {k: _rounded(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_rounded(v) for v in obj]
+    return obj
+
+
+def frame_hash(df: pd.DataFrame) -> int:
+    """A hash of a logged frame with its float columns rounded to :data:`FINGERPRINT_DIGITS`
+    decimals (see there)."""
+    floats = df.select_dtypes("float").columns
+    return int(pd.util.hash_pandas_object(df.assign(**{c: df[c].round(FINGERPRINT_DIGITS)
+                                                       for c in floats}), index=False).sum())
+
+
 def fingerprint(ctx: Context) -> str:
     """Hash of what a replay depends on (weather, actions and, when grounded, the grounded
-    inputs: :mod:`glaudit.data.grounding`), for per-process caching and cache keys."""
+    inputs: :mod:`glaudit.data.grounding`), to the precision :data:`FINGERPRINT_DIGITS`
+    states, for per-process caching and cache keys."""
     h = hashlib.sha256()
     for f in (ctx.weather, ctx.actions):
-        h.update(pd.util.hash_pandas_object(f, index=False).to_numpy().tobytes())
+        h.update(str(frame_hash(f)).encode())
     if "inputs" in ctx.meta:
-        h.update(json.dumps(ctx.meta["inputs"], sort_keys=True, default=str).encode())
+        h.update(json.dumps(_rounded(ctx.meta["inputs"]), sort_keys=True, default=str).encode())
     return h.hexdigest()[:16]
 
 

@@ -1,10 +1,12 @@
 """The diagnosis of one window as a record: what :func:`glaudit.gap.diagnose.diagnose`
 returns, what ``diagnosis.json`` holds (:meth:`Diagnosis.to_json`, same fields and order) and
 what the CLI, notebook 11, the benchmark and the studies read by attribute
-(:meth:`Diagnosis.from_json` for a written or cached one)."""
+(:meth:`Diagnosis.from_json` for a written or cached one). ``discovered`` is filled by the
+stage after the verdict (:mod:`glaudit.gap.discover`), which the engine's cache does not hold:
+a cached diagnosis has it ``None``."""
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import MISSING, asdict, dataclass, fields
 
 from glaudit.errors import ConfigError
 from glaudit.runcache import jsonable
@@ -81,6 +83,7 @@ class Diagnosis:
     solver_failures: int
     commit: str
     versions: dict
+    discovered: dict | None = None  # glaudit.gap.discover: a term outside the library, or why not
 
     def to_json(self) -> dict:
         """The content of ``diagnosis.json`` (plain types; NaN and infinities as null)."""
@@ -115,7 +118,9 @@ def _check_fields(cls, obj, source: str) -> None:
     if not isinstance(obj, dict):
         raise ConfigError(f"{source}: expected a JSON object, found {type(obj).__name__}")
     names = [f.name for f in fields(cls)]
-    missing = [n for n in names if n not in obj]
+    required = [f.name for f in fields(cls)
+                if f.default is MISSING and f.default_factory is MISSING]
+    missing = [n for n in required if n not in obj]
     unknown = [k for k in obj if k not in names]
     if missing or unknown:
         raise ConfigError(f"{source}: not a diagnosis record of this glaudit version "

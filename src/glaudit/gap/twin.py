@@ -31,13 +31,20 @@ CLIP = {"t_air": (-np.inf, np.inf), "rh_air": (0.0, 100.0), "co2_air": (0.0, np.
 
 def make_twin(ctx: Context, effects: dict | None = None, *, noise: str = "default",
               seed: int = 0, log_change: Callable[[pd.DataFrame], pd.DataFrame] | None = None,
-              log_change_note: str = "") -> tuple[Context, dict]:
+              log_change_note: str = "", source: np.ndarray | None = None,
+              source_note: str = "") -> tuple[Context, dict]:
     """The twin of ``ctx`` and its truth record. ``log_change`` alters the simulated log
-    before noise is added (an effect outside the library, for the benchmark)."""
+    before noise is added (an effect outside the library, for the benchmark); ``source`` is an
+    (N, 3) extra source in the air's balances on the 5-min weather grid
+    (:attr:`glaudit.replay.Scenario.sources`: a physical term outside the library, for the
+    discovery benchmark), described by ``source_note``."""
     if noise not in NOISE_CHOICES:
         raise ConfigError(f"--noise {noise!r}: choose one of {list(NOISE_CHOICES)}")
     values = {E.get(k).name: E.get(k).check(v) for k, v in (effects or {}).items()}
-    res = R.replay(ctx, scenario=E.scenario(values))
+    scenario = E.scenario(values)
+    if source is not None:
+        scenario.sources = [lambda d, s=np.asarray(source, float): s]
+    res = R.replay(ctx, scenario=scenario)
     if not res.ok:
         raise SolverError(f"{ctx.id}: replay with effects {values} failed ({res.error})")
     indoor = ctx.indoor.copy()
@@ -58,6 +65,8 @@ def make_twin(ctx: Context, effects: dict | None = None, *, noise: str = "defaul
     truth = {"source_context": ctx.id, "effects": values, "noise": noise,
              "noise_sd": sd if noise == "default" else {c: 0.0 for c in J_CHANNELS},
              "noise_phi_per_hour": PHI, "seed": seed, "log_change": log_change_note or None}
+    if source is not None:
+        truth["source"] = source_note or "an extra source term"
     meta = {**ctx.meta, "id": f"twin/{ctx.id}", "twin_of": ctx.id}
     return Context(meta["id"], ctx.crop, ctx.weather.copy(), ctx.actions.copy(), indoor,
                    meta), truth

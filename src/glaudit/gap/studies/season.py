@@ -11,14 +11,17 @@ the twin benchmark (nothing here is tuned on real data):
    searches, committed) by a hash of the window's data, the settings and the source of the
    replay and the gap engine, so an interrupted season run resumes and a finished one is not re-run;
    :func:`window_row` and :func:`pooled_gap_map` summarise them per window and per edition.
-3. :func:`transfer` tells a facility effect from window noise: the effects selected anywhere
+3. :func:`discoveries` runs the discovery stage (:mod:`glaudit.gap.discover`) on every window
+   whose selection leaves more than noise, cached apart (``runs/discoveries/``) by the window's
+   diagnosis key and the stage's own source.
+4. :func:`transfer` tells a facility effect from window noise: the effects selected anywhere
    in a facility are fitted *jointly* on the scoring halves of some of its windows
    (:func:`joint_fit`) and judged on the held-out halves of the others (folds of windows).
 """
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +39,7 @@ from glaudit.executor import parallel_map
 from glaudit.gap import cells
 from glaudit.gap import effects as E
 from glaudit.gap.diagnose import Diagnosis, diagnose
-from glaudit.gap.fitting import PENALTY, evaluate, fingerprint
+from glaudit.gap.fitting import PENALTY, evaluate, fingerprint, frame_hash
 from glaudit.gap.settings import Settings
 
 #: The module whose computation a diagnosis is: its source and that of every package module it
@@ -94,7 +97,7 @@ def cache_config(ctx: Context, settings: Settings) -> dict:
     """What a window's diagnosis depends on: its data, split, settings and the engine's source
     (the configuration that names its :mod:`glaudit.runcache` entry)."""
     return {"context": ctx.id, "data": fingerprint(ctx),
-            "indoor": pd.util.hash_pandas_object(ctx.indoor, index=False).sum().item(),
+            "indoor": frame_hash(ctx.indoor),
             "split": str(ctx.split_time), "settings": settings.identity(),
             "code": provenance.code_fingerprint(ENGINE)}
 
@@ -110,6 +113,53 @@ def diagnose_window(ctx: Context, settings: Settings = Settings(), *, cache: Pat
     record = diagnose(ctx, settings, progress=progress).to_json()
     runcache.save("diagnoses", config, record, cache)
     return Diagnosis.from_json(record)
+
+
+def discover_window(ctx: Context, diag: Diagnosis, settings: Settings = Settings(), *,
+                    cache: Path | None = None) -> dict:
+    """The discovery record of one diagnosed window (:func:`glaudit.gap.discover.
+    with_discovery`), from the run cache (``discoveries/<key>.json``) when the window, the
+    diagnosis's settings and the stage's source are unchanged."""
+    from glaudit.gap import discover as D
+
+    config = {**cache_config(ctx, settings),
+              "stage": provenance.code_fingerprint("glaudit.gap.discover"),
+              "stage_settings": asdict(D.DiscoverySettings())}
+    cached = runcache.load("discoveries", config, cache)
+    if cached is not None:
+        return cached
+    record = D.with_discovery(ctx, diag).discovered
+    runcache.save("discoveries", config, runcache.jsonable(record), cache)
+    return record
+
+
+DISCOVERY_COLUMNS = ["context", "source", "verdict", "heldout_J_after", "J_noise", "ran", "found",
+                     "terms", "selected_refit", "heldout_shrinkage", "ci_low", "ci_high", "note"]
+
+
+def discoveries(ctxs: dict, diags: dict, settings: Settings = Settings(), *,
+                cache: Path | None = None, progress: bool = True) -> pd.DataFrame:
+    """One row per window: whether the discovery stage ran, what it found (``balance~driver=
+    coefficient`` in the balance's units per driver unit) and the held-out shrinkage on top of
+    the selection; each diagnosis gets its ``discovered`` record."""
+    rows = []
+    for cid in tqdm(list(diags), desc="discovery", disable=not progress):
+        diag = diags[cid]
+        rec = discover_window(ctxs[cid], diag, settings, cache=cache)
+        diag.discovered = rec
+        rows.append({"context": cid, "source": cid.split("/")[0],
+                     "verdict": diag.verdict.effect,
+                     "heldout_J_after": diag.heldout_J["after"],
+                     "J_noise": diag.noise["J_noise"], "ran": bool(rec.get("ran")),
+                     "found": bool(rec.get("found")),
+                     "terms": ";".join(f"{t['balance']}~{t['driver']}={t['coefficient']:.3g}"
+                                       for t in rec.get("terms", [])),
+                     "selected_refit": ";".join(f"{k}={v:.4g}" for k, v in
+                                                (rec.get("selected_refit") or {}).items()),
+                     "heldout_shrinkage": rec.get("heldout_shrinkage"),
+                     "ci_low": rec.get("ci_low"), "ci_high": rec.get("ci_high"),
+                     "note": rec.get("note", "")})
+    return pd.DataFrame(rows, columns=DISCOVERY_COLUMNS)
 
 
 def _hourly_weather_mean(ctx: Context, column: str) -> float:

@@ -1,0 +1,190 @@
+"""Discovery of terms outside the library, on twins with a known driver (artifact
+``gap:discovery``).
+
+Each *driver twin* keeps a real window's weather and logged actions and adds one physical
+source that the effect library cannot express, driven by one entry of the discovery
+dictionary (:data:`glaudit.gap.discover.DRIVERS`), computed from the window's default replay:
+
+* ``solar_heat``: unlogged heat into the air proportional to outside radiation (for example
+  absorbed by structures and released to the air), 0.1 W per W m-2;
+* ``night_humidifier``: a night-time vapour source (misting at night), 2e-5 kg m-2 s-1;
+* ``lamp_co2``: an unlogged CO2 source that runs with the lamps (exhaust of a lamp-linked
+  heater), 0.004 mg m-2 s-1 per W m-2 of lamp power.
+The three are the issue's examples. Two more were tried on the tuning windows and dropped before
+the reported run, because a library effect stands in for them: an unlogged heating loop (heat
+proportional to pipe − air) is the library's ``pipe_coupling`` under gl-gym inputs, which the
+diagnosis names; an extra radiative loss to the sky (heat proportional to T_air − T_sky) was
+absorbed by the selected envelope effects and never found.
+
+The twin is diagnosed (``glaudit.gap.diagnose``, told nothing) and the discovery stage
+(``glaudit.gap.discover``) runs on top of its selection. A case is **right** when discovery
+finds a term set and its first (largest) term names the twin's balance and driver. Null twins
+(no effect, measurement noise only) must give no term. Discovery is run on every twin; the
+pipeline runs it only where what the selection leaves exceeds ``residual_factor`` × the noise
+J (column ``asked``), and the summary gives both counts.
+
+The magnitudes were set on the tuning windows (:data:`TUNING`, used while the stage was
+written); the reported windows (:data:`REPORTED`) were declared before any of their cases ran.
+Each case's row is cached under ``build/gap_discovery/`` by a hash of the case and the source of
+every package module it runs, so an interrupted run resumes.
+
+    GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_discovery.py
+
+Last lines: ``discovery right:`` (driver twins) and ``null twins with a term:``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from glaudit import paths, provenance, runcache
+from glaudit.data.contract import load_context
+from glaudit.data.store import open_store
+from glaudit.gap import discover as D
+from glaudit.gap.diagnose import Settings, diagnose
+from glaudit.gap.twin import make_twin
+from glaudit.safeio import atomic_write_text
+from glaudit.stats import wilson_ci
+
+#: kind -> ((balance, driver), coefficient in the balance's units per driver unit)
+KINDS = {"solar_heat": (("heat", "radiation"), 0.1),
+         "night_humidifier": (("vapour", "night"), 2e-5),
+         "lamp_co2": (("co2", "lamp_power"), 0.004)}
+TUNING = ("agc3-exp1/Reference/d001/impute", "agc2/Reference/d120/impute")
+REPORTED = ("agc2/Reference/d050/impute", "agc4/Trigger/d020/impute",
+            "agc1/Sonoma/d058/impute")
+SEEDS_PER_KIND = 2
+NULLS_PER_WINDOW = 2
+FIRST_SEED = {"tuning": 40001, "reported": 41001}
+
+
+@dataclass(frozen=True)
+class Case:
+    split: str
+    context: str
+    kind: str           # a KINDS key, or "null"
+    seed: int
+
+    def key(self) -> str:
+        return runcache.key({"case": asdict(self), "code": provenance.code_fingerprint(
+            "glaudit.gap.discover", "glaudit.gap.diagnose", "glaudit.gap.twin")})
+
+
+def cases(split: str) -> list[Case]:
+    seed = FIRST_SEED[split]
+    out = []
+    for ctx in TUNING if split == "tuning" else REPORTED:
+        for kind in [*KINDS, *["null"] * (NULLS_PER_WINDOW // SEEDS_PER_KIND)]:
+            for _ in range(SEEDS_PER_KIND):
+                out.append(Case(split, ctx, kind, seed))
+                seed += 1
+    return out
+
+
+def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
+    target = cache / f"{case.key()}.json"
+    if target.is_file():
+        return json.loads(target.read_text())
+    ctx = load_context(store, case.context)
+    truth = KINDS.get(case.kind)
+    row = {"split": case.split, "context": case.context, "kind": case.kind, "seed": case.seed,
+           "truth_balance": truth[0][0] if truth else "", "truth_driver": truth[0][1] if truth
+           else "", "truth_coefficient": truth[1] if truth else np.nan}
+    try:
+        source = D.driver_source(ctx, {truth[0]: truth[1]}) if truth else None
+    except KeyError as exc:  # the window cannot compute the driver (no lamps, no pipe logged)
+        row.update({"skipped": str(exc)})
+        return row
+    twin, _ = make_twin(ctx, {}, seed=case.seed, source=source, source_note=case.kind)
+    t = time.perf_counter()
+    diag = diagnose(twin, settings, progress=False)
+    asked, _ = D.should_run(diag)
+    found = D.discover(twin, diag.selected_values)
+    terms = found["terms"]
+    first = terms[0] if found["found"] and terms else None
+    right = bool(first and truth and (first["balance"], first["driver"]) == truth[0])
+    among = bool(found["found"] and truth and any((x["balance"], x["driver"]) == truth[0]
+                                                  for x in terms))
+    coef = next((x["coefficient"] for x in terms if truth and
+                 (x["balance"], x["driver"]) == truth[0]), np.nan)
+    row.update({"skipped": "", "verdict": diag.verdict.effect,
+                "selected": ";".join(f"{k}={v:.4g}" for k, v in diag.selected_values.items()),
+                "heldout_J_before": diag.heldout_J["before"],
+                "heldout_J_after": diag.heldout_J["after"], "J_noise": diag.noise["J_noise"],
+                "asked": asked, "found": bool(found["found"]), "right": right,
+                "truth_among_terms": among,
+                "terms": ";".join(f"{x['balance']}~{x['driver']}={x['coefficient']:.3g}"
+                                  for x in terms),
+                "coefficient_ratio": coef / truth[1] if truth and np.isfinite(coef) else np.nan,
+                "discovery_shrinkage": found["heldout_shrinkage"],
+                "discovery_ci_low": found["ci_low"], "note": found["note"],
+                "seconds": time.perf_counter() - t})
+    cache.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(target, json.dumps(runcache.jsonable(row), indent=1) + "\n")
+    return row
+
+
+def summarise(rows: list[dict]) -> pd.DataFrame:
+    df = pd.DataFrame(rows)
+    df = df[df["skipped"] == ""]
+    drv, null = df[df.kind != "null"], df[df.kind == "null"]
+    asked = drv[drv.asked.astype(bool)]
+    out = []
+    for label, part, col in (("driver twins: right", drv, "right"),
+                             ("driver twins asked: right", asked, "right"),
+                             ("driver twins: truth among the terms", drv, "truth_among_terms"),
+                             ("null twins: a term found", null, "found")):
+        k, n = int(part[col].astype(bool).sum()), len(part)
+        lo, hi = wilson_ci(k, n) if n else (np.nan, np.nan)
+        out.append({"metric": label, "count": k, "cases": n,
+                    "share": k / n if n else np.nan, "wilson_low": lo, "wilson_high": hi})
+    for kind in KINDS:
+        part = drv[drv.kind == kind]
+        k, n = int(part.right.astype(bool).sum()), len(part)
+        out.append({"metric": f"{kind}: right", "count": k, "cases": n,
+                    "share": k / n if n else np.nan, "wilson_low": np.nan,
+                    "wilson_high": np.nan})
+    return pd.DataFrame(out)
+
+
+def main() -> None:
+    from tqdm import tqdm
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--split", choices=list(FIRST_SEED), default="reported")
+    ap.add_argument("--n-jobs", type=int, default=2)
+    ap.add_argument("--cache", default=str(paths.BUILD / "gap_discovery"))
+    ap.add_argument("--no-artifacts", action="store_true")
+    a = ap.parse_args()
+    settings = Settings(n_jobs=a.n_jobs)
+    store = open_store()
+    rows = [run_case(c, store, settings, Path(a.cache) / a.split)
+            for c in tqdm(cases(a.split), desc=f"{a.split} driver twins")]
+    summary = summarise(rows)
+    if not a.no_artifacts and a.split == "reported":
+        from glaudit.reproduce import Artifacts
+
+        art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_discovery.py", "paper")
+        art.table(pd.DataFrame(rows), "gap:discovery", "gap_discovery",
+                  caption="Discovery of a term outside the library on twins with a known driver")
+        art.table(summary, "gap:discovery", "gap_discovery_summary",
+                  caption="Discovery on driver twins and null twins, with Wilson 95 % CIs")
+    print(pd.DataFrame(rows)[["context", "kind", "seed", "verdict", "asked", "found", "right",
+                              "terms"]].to_string(index=False))
+    print(summary.to_string(index=False))
+    s = summary.set_index("metric")
+    r, n = s.loc["null twins: a term found", ["count", "cases"]]
+    d = s.loc["driver twins: right"]
+    print(f"discovery right: {int(d['count'])}/{int(d['cases'])} = {d['share']:.2f} "
+          f"(Wilson 95 % CI {d['wilson_low']:.2f}-{d['wilson_high']:.2f})")
+    print(f"null twins with a term: {int(r)}/{int(n)}")
+
+
+if __name__ == "__main__":
+    main()

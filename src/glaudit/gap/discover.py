@@ -1,0 +1,391 @@
+"""Discovery of a term outside the effect library: the sixth stage of a diagnosis.
+
+When what the selected effects leave of the held-out gap still exceeds measurement noise, the
+library lacks something. This stage asks which *missing source* in the air's balances would let
+the replay follow the log, and what drives it:
+
+1. **Dictionary.** Physical drivers on the replay's 5-min grid (:data:`DRIVERS`), from the
+   logged climate and actions, the weather the model reads and the replay's own inputs: lamp
+   electrical power, solar radiation, T_air − T_out, wind·(T_air − T_out), vent opening·ΔT,
+   screen closure·ΔT, heating pipe − air (and grow pipe − air where logged), T_air − T_sky, VPD,
+   CO2 inside − outside, night, and a constant.
+2. **Responses.** Each driver, standardised, is put into each balance the log observes as an
+   extra source (:data:`glaudit.integrate.SOURCES`: heat into the air in W m⁻², water vapour in
+   kg m⁻² s⁻¹, CO2 in mg m⁻² s⁻¹) at a small unit flux (:data:`UNIT_FLUX`), and the window is
+   replayed on top of the selected effects. The change of the hourly T, RH and CO2 is that
+   term's response (linear for fluxes this small). A missing source is then a combination of
+   responses: fitting one is the unknown-input estimate of the missing flux, regularised by the
+   dictionary (a flux the drivers cannot express is not estimated).
+3. **Sparse fit on the scoring half.** The residual (log − replay), each channel over its
+   measurement-noise sd (:mod:`glaudit.gap.noise`, as the diagnosis estimates it), is
+   regressed on the responses over the scoring half's valid hours by scikit-learn's
+   ``LassoCV`` (columns scaled to unit norm, no intercept: the constant is a driver), with
+   folds of whole 6-hour bootstrap blocks; the sparsest model within one standard error of the
+   best cross-validated error is taken (``alpha_rule``; the best-error penalty, tried on the
+   tuning windows, kept more spurious terms and found fewer true ones), at most ``max_terms``
+   terms. The kept terms are refitted by least squares, and their coefficients' 95 % intervals
+   come from a block bootstrap of that refit (``n_boot`` draws); terms whose interval holds
+   zero are dropped and the rest refitted. The selected effects' magnitudes are refitted with
+   the terms (their responses, per step of their fitting coordinate, enter as unpenalised
+   columns: the lasso runs on what they cannot explain, the Frisch-Waugh-Lovell step), so that
+   a library effect that stood in for the missing term can give way to it (``selected_refit``;
+   clipped to the effect's physical range).
+4. **Held-out judge.** The window is replayed again with the fitted source terms (nonlinear:
+   the real model, not the linear responses), and the held-out J after it is compared with the
+   held-out J after the selection: shrinkage with its block-bootstrap CI, as for every effect.
+   A term set is *found* when that CI excludes zero and the shrinkage is at least
+   ``min_shrinkage``; otherwise the stage says that nothing was found, and why.
+
+Nothing here is fitted on the held-out half. A discovered term is a hypothesis about the missing
+physics, with its driver, units and size; it is not a named library effect, and the verdict of
+stages 1–5 is left as it is. The stage is kept apart from the engine (``glaudit.gap.diagnose``),
+so that a cached diagnosis stays valid when this stage changes (its records are cached apart).
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import asdict, dataclass, fields
+
+import numpy as np
+import pandas as pd
+
+from glaudit import greenlight as GL
+from glaudit import integrate, physics
+from glaudit import replay as R
+from glaudit.data import grounding
+from glaudit.data.contract import Context
+from glaudit.gap import cells
+from glaudit.gap import effects as E
+from glaudit.gap.settings import Settings
+from glaudit.gap.window import prepare
+
+#: (name, units, description) of every driver; see :func:`drivers`.
+DRIVERS = (
+    ("constant", "-", "a constant"),
+    ("night", "-", f"1 at night (radiation at most {physics.DAY_RADIATION:g} W m-2), else 0"),
+    ("radiation", "W m-2", "outside global radiation"),
+    ("lamp_power", "W m-2", "lamp electrical power (logged lamp output x the lamp capacity)"),
+    ("dT_out", "K", "T_air - T_out (logged air temperature)"),
+    ("wind_dT", "m s-1 K", "wind speed x (T_air - T_out)"),
+    ("vent_dT", "K", "vent opening (0-1) x (T_air - T_out)"),
+    ("screen_dT", "K", "thermal-screen closure (0-1) x (T_air - T_out)"),
+    ("pipe_dT", "K", "heating pipe - air (logged pipe temperature)"),
+    ("grow_pipe_dT", "K", "grow pipe - air (logged grow-pipe temperature)"),
+    ("sky_dT", "K", "T_air - T_sky"),
+    ("vpd", "kPa", "vapour-pressure deficit of the logged air"),
+    ("co2_diff", "ppm", "CO2 inside - outside"),
+)
+DRIVER_UNITS = {n: u for n, u, _ in DRIVERS}
+#: The balances a source enters, in :data:`glaudit.integrate.SOURCES` order, with their units.
+BALANCES = (("heat", "W m-2"), ("vapour", "kg m-2 s-1"), ("co2", "mg m-2 s-1"))
+#: Flux of a standardised driver's source when its response is measured (small, so that the
+#: response is linear: 10 W m-2 moves T_air by about 0.7 °C on a winter window).
+UNIT_FLUX = {"heat": 10.0, "vapour": 1e-5, "co2": 0.1}
+
+
+@dataclass(frozen=True)
+class DiscoverySettings:
+    """The stage's choices (fixed on the driver twins' tuning windows before their report)."""
+
+    max_terms: int = 3
+    n_folds: int = 4
+    alpha_rule: str = "1se"     # "1se": the sparsest within 1 SE of the best; "min": the best
+    n_boot: int = 300
+    min_shrinkage: float = 0.05
+    level: float = 0.95
+    seed: int = 0
+
+
+# ------------------------------------------------------------------------ the dictionary
+def drivers(ctx: Context, states: pd.DataFrame) -> pd.DataFrame:
+    """The dictionary on the replay's 5-min grid: one column per :data:`DRIVERS` entry that the
+    window can compute and that varies, or is the constant (units in :data:`DRIVER_UNITS`).
+    Indoor air enters through the replay's 5-min ``states`` (:attr:`glaudit.replay.
+    ReplayResult.states`), never through the log: a driver made of the logged air would carry
+    the log's own noise and residual into the regression and "explain" them."""
+    d = R.weather_matrix(ctx)
+    grid = pd.DatetimeIndex(ctx.weather["time"])
+    p = GL.parameter_vector(grounding.parameters(ctx))
+    u = R.control_inputs(ctx, p)
+    t_air = states["t_air"].to_numpy(float)
+    dt_out = t_air - d[:, 1]
+    cols = {"constant": np.ones(len(d)),
+            "night": (d[:, 0] <= physics.DAY_RADIATION).astype(float),
+            "radiation": d[:, 0],
+            "lamp_power": u["lamp"].to_numpy(float) * float(p[GL.ix.thetaLampMax]),
+            "dT_out": dt_out, "wind_dT": d[:, 4] * dt_out,
+            "vent_dT": u["vent"].to_numpy(float) * dt_out,
+            "screen_dT": u["thscr"].to_numpy(float) * dt_out}
+    act = ctx.actions.set_index("time").sort_index().reindex(grid, method="ffill").bfill()
+    for name, column in (("pipe_dT", "t_pipe"), ("grow_pipe_dT", "t_pipe_grow")):
+        if column in act and act[column].notna().any():
+            cols[name] = act[column].interpolate(limit_direction="both").to_numpy(float) - t_air
+    cols["sky_dT"] = t_air - d[:, 5]
+    cols["vpd"] = physics.vpd_kpa(t_air, states["rh_air"].to_numpy(float))
+    cols["co2_diff"] = states["co2_air"].to_numpy(float) - physics.mg_to_ppm(d[:, 1], d[:, 3])
+    out = pd.DataFrame(cols, index=grid)
+    keep = [c for c in out if c == "constant" or
+            (np.isfinite(out[c]).all() and float(np.std(out[c])) > 1e-9)]
+    return out[keep]
+
+
+# ------------------------------------------------------------------------ simulations
+def _replay(ctx: Context, selected: dict, source: np.ndarray | None) -> R.ReplayResult:
+    """The replay with the selected effects and an (N, 3) source."""
+    model = {k: v for k, v in selected.items() if E.get(k).kind == "model"}
+    sensor = {k: v for k, v in selected.items() if k not in model}
+    scenario = E.scenario(model)
+    if source is not None:
+        scenario.sources = [lambda d, s=source: s]
+    res = R.replay(ctx, scenario=scenario)
+    if res.ok and sensor:
+        res = R.observe(res, ctx, E.scenario(sensor).observe)
+    return res
+
+
+def _channels(res: R.ReplayResult) -> dict | None:
+    return cells.simulated(res.hourly) if res.ok else None
+
+
+def _stack(fr: cells.Frame, values: dict, rows: np.ndarray, sd: dict) -> np.ndarray:
+    """The J channels' values over ``rows`` (each valid), each over its measurement-noise sd
+    ``sd`` (so that every channel's noise weighs alike in the least squares), end to end."""
+    return np.concatenate([values[c][rows & fr.valid[c]] / sd[c] for c in cells.J_CHANNELS])
+
+
+def _stack_blocks(fr: cells.Frame, rows: np.ndarray) -> np.ndarray:
+    return np.concatenate([fr.block[rows & fr.valid[c]] for c in cells.J_CHANNELS])
+
+
+# ------------------------------------------------------------------------ the fit
+def _one_se_alpha(model) -> float:
+    """The largest alpha whose cross-validated error is within one standard error of the
+    smallest (the sparsest model the data cannot tell from the best)."""
+    mse = model.mse_path_.mean(axis=1)
+    se = model.mse_path_.std(axis=1, ddof=1) / np.sqrt(model.mse_path_.shape[1])
+    best = int(np.argmin(mse))
+    ok = np.flatnonzero(mse <= mse[best] + se[best])
+    return float(model.alphas_[ok].max())
+
+
+def sparse_terms(X: np.ndarray, y: np.ndarray, groups: np.ndarray,
+                 settings: DiscoverySettings) -> list[int]:
+    """Columns of ``X`` kept by the one-standard-error lasso (block folds), largest first,
+    at most ``max_terms``."""
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.linear_model import Lasso, LassoCV
+    from sklearn.model_selection import GroupKFold
+
+    norms = np.linalg.norm(X, axis=0)
+    usable = norms > 0
+    if not usable.any() or len(np.unique(groups)) < 2:
+        return []
+    Xs = X[:, usable] / norms[usable]
+    folds = min(settings.n_folds, len(np.unique(groups)))
+    cv = list(GroupKFold(n_splits=folds).split(Xs, y, groups))
+    with warnings.catch_warnings():
+        # the smallest alphas of the path (nearly unpenalised, collinear columns) may stop short
+        # of the tolerance; they are never the one-standard-error choice
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        path = LassoCV(fit_intercept=False, cv=cv, alphas=60, max_iter=20000).fit(Xs, y)
+        alpha = _one_se_alpha(path) if settings.alpha_rule == "1se" else float(path.alpha_)
+        coef = Lasso(alpha=alpha, fit_intercept=False,
+                     max_iter=20000).fit(Xs, y).coef_
+    index = np.flatnonzero(usable)
+    order = [int(index[k]) for k in np.argsort(-np.abs(coef)) if abs(coef[k]) > 0]
+    return order[:settings.max_terms]
+
+
+def _residualise(A: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """``A`` with its least-squares projection on the columns of ``N`` removed (the
+    Frisch-Waugh-Lovell step: a lasso on the result leaves ``N``'s coefficients unpenalised)."""
+    if N.shape[1] == 0:
+        return A
+    return A - N @ np.linalg.lstsq(N, A, rcond=None)[0]
+
+
+def refit(X: np.ndarray, N: np.ndarray, y: np.ndarray, groups: np.ndarray, keep: list[int],
+          settings: DiscoverySettings) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Least-squares coefficients of the kept columns of ``X`` together with the nuisance
+    columns ``N``: (terms' coefficients, their block-bootstrap draws (``n_boot`` × terms), the
+    nuisance coefficients)."""
+    A = np.column_stack([X[:, keep], N])
+    coef = np.linalg.lstsq(A, y, rcond=None)[0]
+    blocks = np.unique(groups)
+    rng = np.random.default_rng(settings.seed)
+    draws = []
+    for _ in range(settings.n_boot):
+        pick = rng.choice(blocks, size=len(blocks), replace=True)
+        rows = np.concatenate([np.flatnonzero(groups == b) for b in pick])
+        draws.append(np.linalg.lstsq(A[rows], y[rows], rcond=None)[0][:len(keep)])
+    return coef[:len(keep)], np.array(draws), coef[len(keep):]
+
+
+#: Step of a selected effect's probe in its fitting coordinate (0-1 over its range).
+PROBE_STEP = 0.05
+
+
+def _nuisance(ctx, fr, selected: dict, base: dict, rows, sd) -> tuple[np.ndarray, list]:
+    """Responses of the hourly channels to each selected effect's magnitude (per unit of its
+    fitting coordinate), so that the fit may move the selection while it adds terms."""
+    cols, info = [], []
+    for name, value in selected.items():
+        e = E.get(name)
+        z = e.to_unit(value)
+        dz = -PROBE_STEP if z > 0.5 else PROBE_STEP
+        sim = _channels(_replay(ctx, {**selected, name: e.from_unit(z + dz)}, None))
+        if sim is None:
+            continue
+        cols.append(_stack(fr, {c: (sim[c] - base[c]) / dz for c in cells.J_CHANNELS}, rows, sd))
+        info.append((name, z))
+    return (np.column_stack(cols) if cols else np.zeros((int(_stack(fr, base, rows, sd).size),
+                                                         0))), info
+
+
+# ------------------------------------------------------------------------ the stage
+def discover(ctx: Context, selected: dict | None = None, engine: Settings = Settings(),
+             settings: DiscoverySettings = DiscoverySettings()) -> dict:
+    """The ``discovered`` record of one window on top of the ``selected`` effects (name ->
+    magnitude, as the diagnosis fitted them): the terms, their coefficients with CIs, the
+    flux each balance is estimated to miss and the held-out shrinkage, or why nothing was
+    found. Units: coefficients in the balance's units per driver unit."""
+    selected = dict(selected or {})
+    w = prepare(ctx, engine)
+    fr = w.frame
+    base_run = _replay(ctx, selected, None)
+    base = _channels(base_run)
+    record = {"ran": True,
+              "method": "lasso (1-SE, block folds) on replayed responses to driver sources, "
+                        "scoring half; least-squares refit, block-bootstrap CIs; judged on the "
+                        "held-out half by a replay with the fitted sources (glaudit.gap.discover)",
+              "settings": asdict(settings), "selected": selected, "selected_refit": selected,
+              "found": False, "terms": [],
+              "fluxes": [], "heldout_J": None, "heldout_shrinkage": None, "ci_low": None,
+              "ci_high": None, "note": ""}
+    if base is None:
+        record["note"] = "the replay with the selected effects failed"
+        return record
+    X5 = drivers(ctx, base_run.states)
+    names = list(X5.columns)
+    scale = {n: float(np.sqrt(np.mean(X5[n].to_numpy() ** 2))) or 1.0 for n in names}
+    scoring = fr.rows("scoring")
+    y = _stack(fr, {c: fr.obs[c] - base[c] for c in cells.J_CHANNELS}, scoring, w.noise)
+    groups = _stack_blocks(fr, scoring)
+    columns, labels = [], []
+    n = len(X5)
+    for b, (balance, _) in enumerate(BALANCES):
+        for name in names:
+            src = np.zeros((n, integrate.NS))
+            src[:, b] = UNIT_FLUX[balance] * X5[name].to_numpy() / scale[name]
+            sim = _channels(_replay(ctx, selected, src))
+            if sim is None:
+                continue
+            columns.append(_stack(fr, {c: sim[c] - base[c] for c in cells.J_CHANNELS}, scoring,
+                                  w.noise))
+            labels.append((b, balance, name))
+    X = np.column_stack(columns) if columns else np.zeros((len(y), 0))
+    N, nuisance = _nuisance(ctx, fr, selected, base, scoring, w.noise)
+    ok = np.isfinite(y) & np.isfinite(X).all(axis=1) & np.isfinite(N).all(axis=1)
+    X, N, y, groups = X[ok], N[ok], y[ok], groups[ok]
+    keep = (sparse_terms(_residualise(X, N), _residualise(y[:, None], N)[:, 0], groups, settings)
+            if X.shape[1] else [])
+    if not keep:
+        record["note"] = ("nothing found: no driver's source explains the scoring half's "
+                          "residual better than none under cross-validation")
+        return record
+    q = (1 - settings.level) / 2
+    while True:  # terms whose bootstrap interval holds zero are dropped, the rest refitted
+        beta, draws, gamma = refit(X, N, y, groups, keep, settings)
+        lo, hi = np.quantile(draws, [q, 1 - q], axis=0)
+        weak = [k for k in range(len(keep)) if lo[k] <= 0 <= hi[k]]
+        if not weak:
+            break
+        keep = [j for k, j in enumerate(keep) if k not in weak]
+        if not keep:
+            record["note"] = ("nothing found: the terms the lasso kept have bootstrap intervals "
+                              "that hold zero")
+            return record
+    refitted = dict(selected)
+    for (name, z), g in zip(nuisance, gamma):
+        refitted[name] = E.get(name).from_unit(z + float(g))
+    record["selected_refit"] = refitted
+    source = np.zeros((n, integrate.NS))
+    for k, (j, b) in enumerate(zip(keep, beta)):
+        bi, balance, name = labels[j]
+        per_unit = UNIT_FLUX[balance] / scale[name]
+        lo, hi = np.quantile(draws[:, k], [q, 1 - q]) * per_unit
+        source[:, bi] += b * per_unit * X5[name].to_numpy()
+        record["terms"].append({
+            "balance": balance, "driver": name, "driver_units": DRIVER_UNITS[name],
+            "units": f"{dict(BALANCES)[balance]} per {DRIVER_UNITS[name]}",
+            "coefficient": float(b * per_unit), "ci_low": float(lo), "ci_high": float(hi),
+            "description": dict((d[0], d[2]) for d in DRIVERS)[name]})
+    for bi, (balance, units) in enumerate(BALANCES):
+        if source[:, bi].any():
+            record["fluxes"].append({"balance": balance, "units": units,
+                                     "mean": float(source[:, bi].mean()),
+                                     "min": float(source[:, bi].min()),
+                                     "max": float(source[:, bi].max())})
+    after = _channels(_replay(ctx, refitted, source))
+    if after is None:
+        record["note"] = "the replay with the fitted sources failed"
+        return record
+    before_sse = cells.block_sse(fr, base, fr.heldout)
+    after_sse = cells.block_sse(fr, after, fr.heldout)
+    point, lo, hi = cells.shrinkage_ci(before_sse, after_sse, w.weights, w.heldout_blocks,
+                                       settings.level)
+    record.update({"heldout_J": {"before": cells.objective(fr, base, "heldout")["J"],
+                                 "after": cells.objective(fr, after, "heldout")["J"],
+                                 "noise": w.j_noise},
+                   "heldout_shrinkage": point, "ci_low": lo, "ci_high": hi})
+    record["found"] = bool(lo > 0 and point >= settings.min_shrinkage)
+    said = ", ".join(f"{t['balance']} ~ {t['driver']}" for t in record["terms"])
+    record["note"] = (f"found: {said} (held-out shrinkage {point:.1%}, CI {lo:.1%} to {hi:.1%})"
+                      if record["found"] else
+                      f"nothing found: the fitted terms ({said}) do not shrink the held-out gap "
+                      f"(shrinkage {point:.1%}, CI {lo:.1%} to {hi:.1%}; needed: CI above zero "
+                      f"and at least {settings.min_shrinkage:.0%})")
+    return record
+
+
+def should_run(diag, engine_settings: dict | None = None) -> tuple[bool, str]:
+    """Whether a diagnosis leaves something to discover: its held-out J after the selection
+    exceeds ``residual_factor`` × the noise J (else: why not)."""
+    st = engine_settings or diag.settings
+    if diag.verdict.effect == "input_problem":
+        return False, ("not run: an input's energy closure fails (verdict input_problem); mend "
+                       "the input before looking for missing physics")
+    after, j_noise = diag.heldout_J["after"], diag.noise["J_noise"]
+    if after <= st["residual_factor"] * j_noise:
+        return False, (f"not run: what the selection leaves (held-out J {after:.3f}) is within "
+                       f"{st['residual_factor']} x the noise J {j_noise:.3f}")
+    return True, ""
+
+
+def with_discovery(ctx: Context, diag, settings: DiscoverySettings = DiscoverySettings()):
+    """``diag`` with ``discovered`` filled: the stage's record where :func:`should_run` says
+    so, else ``{"ran": False, "note": why}``."""
+    run, why = should_run(diag)
+    names = {f.name for f in fields(Settings)}
+    engine = Settings(**{**{k: v for k, v in diag.settings.items() if k in names},
+                         "effects": tuple(diag.settings["effects"])})
+    diag.discovered = (discover(ctx, diag.selected_values, engine, settings) if run
+                       else {"ran": False, "note": why})
+    return diag
+
+
+def driver_source(ctx: Context, terms: dict) -> np.ndarray:
+    """The (N, 3) source of ``terms`` ((balance, driver) -> coefficient, in the balance's units
+    per driver unit) on the context's 5-min grid, its drivers from the default replay: what a
+    driver twin withholds."""
+    res = R.replay(ctx)
+    if not res.ok:
+        raise RuntimeError(f"{ctx.id}: the default replay failed ({res.error})")
+    X = drivers(ctx, res.states)
+    out = np.zeros((len(X), integrate.NS))
+    index = {b: k for k, (b, _) in enumerate(BALANCES)}
+    for (balance, driver), coef in terms.items():
+        if driver not in X:
+            raise KeyError(f"{ctx.id}: driver {driver!r} cannot be computed for this window")
+        out[:, index[balance]] += float(coef) * X[driver].to_numpy()
+    return out

@@ -1,0 +1,156 @@
+"""The discovery stage: replay sources, the driver dictionary, the sparse fit, and discovery on a
+twin with a withheld out-of-library term and on a null twin."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from glaudit import integrate
+from glaudit import replay as R
+from glaudit.gap import cells
+from glaudit.gap import discover as D
+from glaudit.gap.record import Diagnosis
+
+CID = "agc2/Reference/d120/impute"   # a tuning window of benchmarks/gap_discovery.py
+
+
+@pytest.fixture(scope="module")
+def ctx(store):
+    from glaudit.data.contract import load_context
+
+    return load_context(store, CID)
+
+
+@pytest.fixture(scope="module")
+def base(ctx):
+    res = R.replay(ctx)
+    assert res.ok
+    return res
+
+
+def constant_source(n_steps, values):
+    return np.tile(np.asarray(values, float), (n_steps, 1))
+
+
+def test_a_zero_source_replays_exactly_as_none(ctx, base):
+    res = R.replay(ctx, scenario=R.Scenario(sources=[lambda d: np.zeros((len(d), integrate.NS))]))
+    for c in ("t_air", "rh_air", "co2_air"):
+        np.testing.assert_array_equal(res.hourly[c].to_numpy(), base.hourly[c].to_numpy())
+
+
+@pytest.mark.parametrize("balance, values, channel", [
+    ("heat", [10.0, 0, 0], "t_air"), ("vapour", [0, 1e-5, 0], "rh_air"),
+    ("co2", [0, 0, 0.1], "co2_air")])
+def test_each_source_raises_its_own_balance(ctx, base, balance, values, channel):
+    res = R.replay(ctx, scenario=R.Scenario(sources=[lambda d: constant_source(len(d), values)]))
+    assert res.ok
+    gain = np.nanmean(res.hourly[channel] - base.hourly[channel])
+    assert gain > {"t_air": 0.1, "rh_air": 0.5, "co2_air": 5.0}[channel], balance
+
+
+def test_a_source_that_is_not_finite_is_refused(ctx):
+    bad = R.replay(ctx, scenario=R.Scenario(
+        sources=[lambda d: constant_source(len(d), [np.nan, 0, 0])]))
+    assert not bad.ok and "source" in bad.error
+
+
+def test_the_dictionary(ctx, base):
+    X = D.drivers(ctx, base.states)
+    assert set(X.columns) <= set(D.DRIVER_UNITS)
+    assert {"constant", "radiation", "night", "lamp_power", "dT_out", "sky_dT"} <= set(X.columns)
+    assert (X["constant"] == 1).all() and len(X) == len(ctx.weather)
+    assert set(np.unique(X["night"])) <= {0.0, 1.0}
+    assert np.isfinite(X.to_numpy()).all()
+    # the indoor air comes from the replay, not the log
+    np.testing.assert_allclose(X["dT_out"] + R.weather_matrix(ctx)[:, 1],
+                               base.states["t_air"].to_numpy())
+
+
+def test_the_sparse_fit_keeps_the_true_column_and_nothing_from_noise():
+    rng = np.random.default_rng(3)
+    n, k = 240, 12
+    X = rng.normal(size=(n, k))
+    groups = np.arange(n) // 24
+    y = 2.0 * X[:, 4] + rng.normal(scale=0.5, size=n)
+    kept = D.sparse_terms(X, y, groups, D.DiscoverySettings())
+    assert kept and kept[0] == 4
+    noise = rng.normal(size=n)
+    assert 4 not in D.sparse_terms(X, noise, groups, D.DiscoverySettings(alpha_rule="1se"))
+
+
+def test_residualise_removes_the_nuisance_columns():
+    rng = np.random.default_rng(0)
+    N, A = rng.normal(size=(50, 2)), rng.normal(size=(50, 3))
+    r = D._residualise(A, N)
+    np.testing.assert_allclose(N.T @ r, 0.0, atol=1e-10)
+    assert D._residualise(A, np.zeros((50, 0))) is A
+
+
+def test_discovery_names_a_withheld_night_humidifier_and_nothing_on_a_null_twin(ctx):
+    from glaudit.gap.twin import make_twin
+
+    truth = {("vapour", "night"): 2e-5}
+    twin, _ = make_twin(ctx, {}, seed=40013, source=D.driver_source(ctx, truth))
+    found = D.discover(twin, {})
+    assert found["ran"] and found["found"], found["note"]
+    first = found["terms"][0]
+    assert (first["balance"], first["driver"]) == ("vapour", "night")
+    assert first["ci_low"] <= 2e-5 * 1.3 and first["ci_high"] >= 2e-5 * 0.7
+    assert first["units"] == "kg m-2 s-1 per -"
+    assert found["heldout_shrinkage"] > 0.3 and found["ci_low"] > 0
+
+    null, _ = make_twin(ctx, {}, seed=40019)
+    nothing = D.discover(null, {})
+    assert not nothing["found"] and nothing["note"].startswith("nothing found")
+
+
+def test_should_run_follows_what_the_selection_leaves():
+    class Diag:
+        verdict = type("V", (), {"effect": "unexplained"})()
+        heldout_J = {"after": 0.5}
+        noise = {"J_noise": 0.1}
+        settings = {"residual_factor": 1.5}
+
+    assert D.should_run(Diag())[0]
+    Diag.heldout_J = {"after": 0.12}
+    run, why = D.should_run(Diag())
+    assert not run and "within" in why
+    Diag.verdict.effect = "input_problem"
+    assert not D.should_run(Diag())[0]
+
+
+def test_a_cached_diagnosis_without_the_stage_still_reads():
+    import json
+
+    from glaudit import paths
+
+    entry = sorted((paths.RUNS / "diagnoses").glob("*.json"))[0]
+    body = json.loads(entry.read_text())
+    body.pop("cache")
+    assert "discovered" not in body
+    diag = Diagnosis.from_json(body)
+    assert diag.discovered is None and diag.to_json()["discovered"] is None
+
+
+def test_the_cli_prints_what_was_found(capsys):
+    from glaudit.cli import print_discovery
+
+    print_discovery({"ran": True, "found": True, "heldout_shrinkage": 0.4, "ci_low": 0.2,
+                     "ci_high": 0.6, "terms": [{"balance": "heat", "driver": "radiation",
+                                                "description": "outside global radiation",
+                                                "coefficient": 0.1, "units": "W m-2 per W m-2",
+                                                "ci_low": 0.08, "ci_high": 0.12}]})
+    out = capsys.readouterr().out
+    assert "heat source ~ radiation" in out and "0.1 W m-2 per W m-2" in out
+    print_discovery({"ran": False, "note": "not run: because"})
+    assert "not run: because" in capsys.readouterr().out
+    print_discovery(None)
+    assert capsys.readouterr().out == ""
+
+
+def test_stacking_weighs_channels_by_their_noise():
+    fr = cells.Frame(time=None, obs={}, valid={c: np.ones(3, bool) for c in cells.J_CHANNELS},
+                     scoring=np.ones(3, bool), block=np.zeros(3, int), regimes={})
+    values = {c: np.full(3, 2.0) for c in cells.J_CHANNELS}
+    out = D._stack(fr, values, np.ones(3, bool), {"t_air": 1.0, "rh_air": 2.0, "co2_air": 4.0})
+    np.testing.assert_allclose(out, [2, 2, 2, 1, 1, 1, 0.5, 0.5, 0.5])
