@@ -599,7 +599,9 @@ def main() -> None:
                                    f"{s['null_false_positives']}/{s['null_cases']}, "
                                    f"out-of-library attributed {s['ool_attributed']}/"
                                    f"{s['ool_cases']}")
-        art.figure(fig, aid, f"{name}_confusion")
+        art.figure(fig, aid, f"{name}_confusion",
+                   caption=f"The withheld effect of each {a.split} twin against the diagnosis's "
+                           "verdict (cases; of an alias group, the first-named effect)")
     for k, v in s.items():
         print(f"{k}: {v}")
     for t in targets(s).itertuples():

@@ -87,9 +87,12 @@ def test_an_update_keeps_the_pages_of_notebooks_not_re_executed(site, tmp_path):
     assert "Artifacts made by this notebook" in rebuilt and "../artifacts/" in rebuilt
 
 
-def _browse_site(out: Path, min_pages: int, min_images: int) -> None:
+def _browse_site(out: Path, min_pages: int, min_images: int,
+                 figures_dir: Path | None = None) -> None:
     """Open every page of the site in headless Chromium (a 1400 px wide window): no console
-    error, every image shown, nothing wider than the window, no machine path."""
+    error, every image shown, nothing wider than the window, no machine path; and, given the
+    ``figures_dir`` the site was built from, every notebook page of a notebook that saved a
+    figure shows at least one."""
     chrome, driver_path = _browser_paths()
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
@@ -104,6 +107,8 @@ def _browse_site(out: Path, min_pages: int, min_images: int) -> None:
               f"--window-size={WINDOW_PX},1000"):
         opts.add_argument(a)
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    with_figures = ({e["notebook"] for e in report_site.read_manifest(figures_dir)}
+                    if figures_dir is not None else set())
     browser = webdriver.Chrome(service=Service(driver_path), options=opts)
     try:
         pages = sorted(p.relative_to(out).as_posix() for p in out.rglob("*.html"))
@@ -119,6 +124,9 @@ def _browse_site(out: Path, min_pages: int, min_images: int) -> None:
             for complete, natural, shown, src in sizes:
                 assert complete and natural > 0 and shown > 0, f"{rel}: image {src} not shown"
             images += len(sizes)
+            stem = Path(rel).stem
+            if rel.startswith("notebooks/") and stem in with_figures:
+                assert sizes, f"{rel}: {stem} saved a figure but its page shows none"
             width = browser.execute_script("return document.documentElement.scrollWidth")
             assert width <= WINDOW_PX, f"{rel}: {width} px wide in a {WINDOW_PX} px window"
             text = browser.execute_script("return document.body.innerText")
@@ -134,8 +142,8 @@ MACHINE_PATH = re.compile(r"(/work/|/home/|/tmp/|/root/|[A-Z]:\\Users)")
 
 
 def test_every_page_loads_without_console_errors_and_every_image_shows(site):
-    out, _ = site
-    _browse_site(out, 10, 10)
+    out, root = site
+    _browse_site(out, 10, 10, root / "smoke" / "figures")
 
 
 def test_artifacts_made_by_a_script_are_listed_and_link_to_the_script(tmp_path):
@@ -175,7 +183,7 @@ def test_artifacts_made_by_a_script_are_listed_and_link_to_the_script(tmp_path):
 def test_the_committed_site_reads_in_a_browser():
     """The committed report (``docs/``, the paper profile's site) passes the same checks as a
     fresh one: it is what readers open."""
-    _browse_site(paths.ROOT / "docs", 30, 20)
+    _browse_site(paths.ROOT / "docs", 30, 20, paths.FIGURES)
 
 
 def test_index_headlines_come_from_the_committed_tables(tmp_path):
@@ -204,3 +212,34 @@ def test_a_figure_page_lists_the_claims_of_the_artifact_it_shows(tmp_path):
     report_site._artifact_page(site, "fig:co2_bins", entries, tmp_path, tmp_path, claims)
     page = (site / "artifacts" / "fig_co2_bins.html").read_text()
     assert "href='S12.html'" in page and "the CO2 contrast" in page and "inconclusive" in page
+
+
+def test_every_figure_page_has_a_caption(tmp_path):
+    """A figure's page carries its caption: the one its maker gave, else the notebook's
+    paragraph that introduces it, else a script's docstring line."""
+    entries = report_site.read_manifest(paths.FIGURES)
+    by_id = {}
+    for e in entries:
+        by_id.setdefault(e["id"], []).append(e)
+    missing = [aid for aid, es in by_id.items() if not report_site.figure_caption(aid, es)]
+    assert not missing, f"figures without a caption: {missing}"
+    given = [{"id": "x", "path": "figures/x.png", "notebook": "03_co2_timing", "caption": "A<b>"}]
+    assert report_site.figure_caption("x", given) == "<p>A&lt;b&gt;</p>"
+    derived = report_site.figure_caption("ext:ablation_indices", [
+        {"id": "ext:ablation_indices", "notebook": "04_ablation"}])
+    assert derived.startswith("<p>") and "#" not in derived
+    paper = report_site.figure_caption("fig:co2_bins", [{**given[0], "caption": ""}])
+    assert "The preprint's caption:</em> Two-replay CO2 action diagnostic." in paper
+    script = report_site.figure_caption("gap:benchmark", [
+        {"id": "gap:benchmark", "notebook": "benchmarks/gap_discovery.py"}])
+    assert script.startswith("<p>Discovery of terms outside the library")
+    site = tmp_path / "site"
+    for d in ("artifacts", "figures"):
+        (site / d).mkdir(parents=True)
+    (tmp_path / "fig_co2_bins.png").write_bytes(b"png")
+    claims = pd.DataFrame(columns=["artifact", "notebook", "verdict"])
+    e = [{"id": "fig:co2_bins", "path": "figures/fig_co2_bins.png", "notebook": "03_co2_timing",
+          "profile": "paper", "commit": "abc"}]
+    report_site._artifact_page(site, "fig:co2_bins", e, tmp_path, tmp_path, claims)
+    page = (site / "artifacts" / "fig_co2_bins.html").read_text()
+    assert "<figure><img" in page and "<figcaption><p><em>The preprint's caption" in page

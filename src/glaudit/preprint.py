@@ -98,3 +98,43 @@ S7_GUARD_DEGRADED = (0, 7)
 #: Replay-contract row counts (Methods): AGC2 5-min weather rows, hourly action/target rows of
 #: the six AGC2 teams.
 CONTRACT_ROWS = {"weather_rows": 47809, "hourly_rows_six_teams": 23910}
+
+#: The preprint's caption of each of its figures (main text: its ``\caption``; supplementary
+#: figures: the title of their subsection), LaTeX markup spelled out, by our artifact id: shown
+#: on the figure's page beside ours.
+FIGURE_CAPTIONS = {
+    "fig:diagnostic_workflow": (
+        "Calibration-first reward-audit workflow used in this study. A conditional component "
+        "reward is retained both as a physics-prior training signal and as a record of component "
+        "scores. Six checks are reported before reward claims are made: simulator learnability, "
+        "time-conditioned behavior, real-log component scoring, component comparability, "
+        "action-proxy tradeoffs, and rule fidelity."),
+    "fig:co2_bins": (
+        "Two-replay CO2 action diagnostic. The component reward increases day/night CO2 action "
+        "contrast in both saved-policy replays (day n=1680, night n=1200 per replay), but "
+        "radiation-bin margins are mixed across seeds. Points show component-minus-scalar "
+        "normalized simulator actions, not CO2 mass-flow measurements."),
+    "fig:calibration_curve": (
+        "Calibration before/after comparison on the Automatoes AGC2 validation window. Default "
+        "GreenLight (dashed red) diverges substantially from logged indoor climate (solid black), "
+        "especially in relative humidity and CO2. The facility-adapted candidate (blue) improves "
+        "the validation objective and substantially reduces relative-humidity and CO2 error, "
+        "while temperature remains within the predefined no-worse-than-1 °C guard."),
+    "fig:real_log_bridge": (
+        "AGC logged-data bridge for the physics-prior reward. (A) The composite prior gives a "
+        "positive but underpowered AGC1 cucumber rank correlation and a weak pooled signal across "
+        "AGC1/2/4 after within-dataset standardization. (B) The conditional prior improves over "
+        "an earlier physics-prior variant on AGC1 and AGC4 but not AGC2. (C) Component-level "
+        "correlations are crop- and channel-specific, mapping where the prior aligns with "
+        "production data and where crop-specific calibration is needed."),
+    "fig:rule_fidelity_delta": (
+        "Actuator-level change in shallow-tree rule fidelity under the physics-prior component "
+        "reward relative to the scalar baseline. Positive values mean that the same action "
+        "channel is more closely approximated by a depth-4 decision tree under the same rollout "
+        "distribution. The largest gains occur for thermal-screen, lamp, and blackout-screen "
+        "channels, indicating which actuator behaviors are most amenable to simulator-side rule "
+        "inspection before facility-specific validation."),
+    "figS1": "Supplementary Figure S1. 500k-step simulator learnability.",
+    "figS2": "Supplementary Figure S2. Original component-gap artifact.",
+    "figS3": "Supplementary Figure S3. AGC2 calibration deltas across unique contexts.",
+}

@@ -102,13 +102,16 @@ class Artifacts:
         self.figures_dir, self.tables_dir = Path(self.figures_dir), Path(self.tables_dir)
         self.commit = commit_id()
 
-    def _entry(self, aid: str, path: Path) -> dict:
+    def _entry(self, aid: str, path: Path, caption: str = "") -> dict:
         return {"id": aid, "path": _rel(path), "notebook": self.notebook,
                 "profile": self.profile, "commit": self.commit,
-                "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+                "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                **({"caption": caption} if caption else {})}
 
-    def figure(self, fig, aid: str, name: str) -> list[Path]:
-        """Save a matplotlib figure as ``<name>.png`` and ``<name>.pdf``."""
+    def figure(self, fig, aid: str, name: str, *, caption: str = "") -> list[Path]:
+        """Save a matplotlib figure as ``<name>.png`` and ``<name>.pdf``; ``caption`` goes into
+        the manifest for the figure's page (without one, the page takes the notebook's
+        paragraph above the cell that made it: :func:`glaudit.site.figure_caption`)."""
         out = []
         for ext in ("png", "pdf"):
             p = self.figures_dir / f"{name}.{ext}"
@@ -117,7 +120,7 @@ class Artifacts:
                                                            metadata=None if ext == "png" else
                                                            {"CreationDate": None}))
             out.append(p)
-        update_manifest(self.figures_dir, [self._entry(aid, p) for p in out])
+        update_manifest(self.figures_dir, [self._entry(aid, p, caption) for p in out])
         return out
 
     def table(self, df, aid: str, name: str, *, caption: str = "", index: bool = False

@@ -47,6 +47,7 @@ overflow-x:auto;font-size:0.85em}.output_text pre{font-size:0.8em;overflow-x:aut
 white-space:pre-wrap;word-break:break-word}.output_subarea,.output_html{max-width:100%;
 overflow-x:auto}.rendered_html table,.artifact-table{display:block;max-width:100%;
 overflow:auto;max-height:40em}.notebook{max-width:100%;overflow-wrap:anywhere}
+figure{margin:1em 0}figcaption{font-size:0.9em;color:#444;max-width:50em;margin-top:0.4em}
 """
 
 
@@ -247,6 +248,52 @@ def _maker_link(maker: str, depth: int) -> str:
     return f"<a href='{html.escape(href)}'>{html.escape(maker)}</a>"
 
 
+def figure_caption(aid: str, entries: list[dict]) -> str:
+    """A figure's caption (HTML): the one its maker gave (``Artifacts.figure(caption=...)``),
+    else, for a notebook's figure, the first paragraph of the notebook's markdown above the cell
+    that saved it (the narrative that introduces it, read from ``notebooks/``), else, for a
+    script's, the first paragraph of the script's docstring; then, for a figure of the
+    preprint, the preprint's own caption (:data:`glaudit.preprint.FIGURE_CAPTIONS`). '' when
+    there is none."""
+    from glaudit import preprint
+
+    ours = _our_caption(aid, entries)
+    theirs = preprint.FIGURE_CAPTIONS.get(aid)
+    if theirs:
+        ours += f"<p><em>The preprint's caption:</em> {html.escape(theirs)}</p>"
+    return ours
+
+
+def _our_caption(aid: str, entries: list[dict]) -> str:
+    given = next((e["caption"] for e in entries if e.get("caption")), "")
+    if given:
+        return f"<p>{html.escape(given)}</p>"
+    maker = entries[0]["notebook"]
+    if _is_notebook(maker):
+        import nbformat
+
+        src = paths.NOTEBOOKS / f"{maker}.ipynb"
+        if not src.is_file():
+            return ""
+        cells = nbformat.read(src, as_version=4).cells
+        made = next((k for k, c in enumerate(cells) if c.cell_type == "code"
+                     and "art.figure(" in c.source and (f'"{aid}"' in c.source
+                                                       or f"'{aid}'" in c.source)), None)
+        if made is None:
+            return ""
+        text = next((c.source for c in reversed(cells[:made]) if c.cell_type == "markdown"), "")
+        paragraphs = [p.strip() for p in text.split("\n\n")
+                      if p.strip() and not p.lstrip().startswith("#")]
+        return _markdown(paragraphs[0]) if paragraphs else ""
+    script = paths.ROOT / maker
+    if script.suffix == ".py" and script.is_file():
+        import ast
+
+        doc = (ast.get_docstring(ast.parse(script.read_text())) or "").split("\n\n")[0]
+        return _markdown(doc.replace("``", "`")) if doc else ""
+    return ""
+
+
 def _artifact_page(site: Path, aid: str, entries: list[dict], figures_dir: Path,
                    tables_dir: Path, claims: pd.DataFrame) -> None:
     nb = entries[0]["notebook"]
@@ -260,7 +307,11 @@ def _artifact_page(site: Path, aid: str, entries: list[dict], figures_dir: Path,
             src = figures_dir / name
             if src.is_file():
                 shutil.copyfile(src, site / "figures" / name)
-                parts.append(f"<img src='../figures/{html.escape(name)}' alt='{html.escape(aid)}'>")
+                parts.append(f"<figure><img src='../figures/{html.escape(name)}' "
+                             f"alt='{html.escape(aid)}'>")
+                caption = figure_caption(aid, entries)
+                parts.append((f"<figcaption>{caption}</figcaption>" if caption else "")
+                             + "</figure>")
         elif name.endswith(".csv"):
             src = tables_dir / name
             if not src.is_file():
