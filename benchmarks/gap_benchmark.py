@@ -486,27 +486,25 @@ def pooled(rows_by_split: dict[str, list[dict]], settings: Settings) -> pd.DataF
     benchmark's headline), each with its Wilson 95 % CI, beside the strict count, the null and
     out-of-library results and which splits had been seen when the engine was fixed."""
     out = []
-    tot = {"hits": 0, "strict": 0, "n": 0, "null": 0, "null_n": 0, "ool": 0, "ool_n": 0}
     for split, rows in rows_by_split.items():
         s = summarise(rows, settings)
         n = s["detectable_cases"]
-        hits = int(round(s["top1_accuracy_detectable"] * n))
-        strict = int(round(s["top1_accuracy_detectable_strict"] * n))
-        out.append({**_proportion_row(split, hits, n), "top1_strict_hits": strict,
+        out.append({"split": split, "observable_cases": n,
+                    "top1_hits": int(round(s["top1_accuracy_detectable"] * n)),
+                    "top1_strict_hits": int(round(s["top1_accuracy_detectable_strict"] * n)),
                     "null_false_positives": s["null_false_positives"],
                     "null_cases": s["null_cases"], "ool_attributed": s["ool_attributed"],
                     "ool_cases": s["ool_cases"],
                     "role": "reported (unseen when the engine was fixed)"
                     if split == "reported" else "development"})
-        for k, v in (("hits", hits), ("strict", strict), ("n", n),
-                     ("null", s["null_false_positives"]), ("null_n", s["null_cases"]),
-                     ("ool", s["ool_attributed"]), ("ool_n", s["ool_cases"])):
-            tot[k] += v
-    out.append({**_proportion_row("pooled", tot["hits"], tot["n"]),
-                "top1_strict_hits": tot["strict"], "null_false_positives": tot["null"],
-                "null_cases": tot["null_n"], "ool_attributed": tot["ool"],
-                "ool_cases": tot["ool_n"], "role": f"current engine, {len(rows_by_split)} split"
+    counts = ["observable_cases", "top1_hits", "top1_strict_hits", "null_false_positives",
+              "null_cases", "ool_attributed", "ool_cases"]
+    total = pd.DataFrame(out)[counts].sum()
+    out.append({"split": "pooled", **{c: int(total[c]) for c in counts},
+                "role": f"current engine, {len(rows_by_split)} split"
                         f"{'s' if len(rows_by_split) != 1 else ''}"})
+    out = [{**r, **_proportion_row(r["split"], r["top1_hits"], r["observable_cases"])}
+           for r in out]
     return pd.DataFrame(out)[["split", "role", "observable_cases", "top1_hits",
                               "top1_accuracy", "wilson_low", "wilson_high", "top1_strict_hits",
                               "null_false_positives", "null_cases", "ool_attributed",

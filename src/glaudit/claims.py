@@ -45,7 +45,7 @@ from glaudit import paths
 from glaudit import preprint as PP
 from glaudit.calibrate import near_bounds
 from glaudit.data import csvio
-from glaudit.gates import GUARD_C, window_of
+from glaudit.gates import GUARD_C, window_changes, window_of
 from glaudit.reproduce import atomic_write, read_manifest
 from glaudit.tolerances import tolerance
 
@@ -440,16 +440,22 @@ for _pair, _val in PP.S3.items():
 
 
 # ------------------------------------------------------------------ 05 comparability
+def _w1_per_window(t: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    """``ext_comparability_rows`` per calibration window and ``keys``: ``a`` the default's W1,
+    ``b`` the candidate's, each the mean over the window's policies."""
+    t = t.assign(window=t["context"].map(window_of), a=t["w1_default"].astype(float),
+                 b=t["w1_candidate"].astype(float))
+    return t.groupby(["window", *keys])[["a", "b"]].mean()
+
+
 def _w1(scale: str, pre_key: str):
     def judge(T):
         t = T.need("ext_comparability_rows", "05_comparability")
         t = t[t["scale"].astype(str) == scale].copy()
         if not len(t):
             raise Missing(f"ext_comparability_rows.csv has no {scale} rows")
-        t["window"] = t["context"].map(window_of)
-        w = t.assign(d=t["w1_default"].astype(float) - t["w1_candidate"].astype(float),
-                     a=t["w1_default"].astype(float), b=t["w1_candidate"].astype(float)) \
-            .groupby(["window", "component"])[["d", "a", "b"]].mean()
+        w = _w1_per_window(t, ["component"])
+        w["d"] = w["a"] - w["b"]
         pa, pb = PP.WASSERSTEIN[pre_key]
         iv = widened(mean_interval(w["d"], "over window x component rows"),
                      TOLERANCE_MARGIN * tolerance("ext_comparability_rows.csv", "w1_candidate"))
@@ -552,10 +558,14 @@ for _col, _key, _what in (("delta_J", "delta_J", "validation J"),
 
 def _gate_counts(T) -> tuple[int, int, int]:
     """Windows whose validation J improves, windows whose temperature RMSE worsens by more than
-    the guard, and windows."""
-    w = _calibration_windows(T)
-    worse = int((w["candidate_T_rmse"] - w["default_T_rmse"] > GUARD_C).sum())
-    return int((w["delta_J"] > 0).sum()), worse, len(w)
+    the guard under either policy, and windows (:func:`glaudit.gates.window_changes`, as the
+    gate counts them)."""
+    t = T.need(_GATES, "06_calibration")
+    t = t[t["context"].astype(str) != "Mean"]
+    w = window_changes(pd.DataFrame({
+        "context": t["context"].astype(str), "delta_J": t["delta_J"].astype(float),
+        "worse_T": t["candidate_T_rmse"].astype(float) - t["default_T_rmse"].astype(float)}))
+    return int((w["delta_J"] > 0).sum()), int((w["worse_T"] > GUARD_C).sum()), len(w)
 
 
 def _gate(T):
@@ -579,10 +589,8 @@ def _guard(T):
 
 
 def _row_support(T):
-    t = T.need("ext_comparability_rows", "05_comparability").copy()
-    t["window"] = t["context"].map(window_of)
-    a, b = t["w1_default"].astype(float), t["w1_candidate"].astype(float)
-    t = t.assign(a=a, b=b).groupby(["window", "component", "scale"])[["a", "b"]].mean()
+    t = _w1_per_window(T.need("ext_comparability_rows", "05_comparability"),
+                       ["component", "scale"])
     informative = t[~((t["a"] == 0) & (t["b"] == 0))]
     tol = TOLERANCE_MARGIN * tolerance("ext_comparability_rows.csv", "w1_candidate")
     imp = int((informative["b"] < informative["a"] - tol).sum())

@@ -42,18 +42,26 @@ def window_of(context_id: str) -> str:
     return head if head and last in POLICIES else str(context_id)
 
 
-def per_window(default: "pd.DataFrame", candidate: "pd.DataFrame") -> "pd.DataFrame":
-    """Per window (index): ``delta_J`` (default minus candidate validation J, the mean over the
-    window's policies) and ``worse_T`` (candidate minus default validation temperature RMSE,
-    °C, the largest over them); a failed replay (NaN) makes both NaN."""
-    d = default.set_index("context")
-    c = candidate.set_index("context").reindex(d.index)
-    w = pd.DataFrame({"delta_J": d["validation_J"] - c["validation_J"],
-                      "worse_T": c["validation_rmse_t"] - d["validation_rmse_t"]})
-    w["window"] = [window_of(i) for i in w.index]
+def window_changes(rows: "pd.DataFrame") -> "pd.DataFrame":
+    """Per window (index) from per-context rows (``context``, ``delta_J``: default minus
+    candidate validation J; ``worse_T``: candidate minus default validation temperature RMSE,
+    °C): ``delta_J`` the mean over the window's policies, ``worse_T`` the largest; a failed
+    replay (NaN) makes both NaN. The one definition of a window's change, used by the gate and
+    by the claims read from its table."""
+    w = rows.assign(window=[window_of(i) for i in rows["context"]])
     g = w.groupby("window", sort=True)
     return pd.DataFrame({"delta_J": g["delta_J"].apply(lambda s: s.mean(skipna=False)),
                          "worse_T": g["worse_T"].apply(lambda s: s.max(skipna=False))})
+
+
+def per_window(default: "pd.DataFrame", candidate: "pd.DataFrame") -> "pd.DataFrame":
+    """:func:`window_changes` of two :func:`glaudit.calibrate.evaluate` frames (default and
+    candidate on the same contexts)."""
+    d = default.set_index("context")
+    c = candidate.set_index("context").reindex(d.index)
+    return window_changes(pd.DataFrame({
+        "context": d.index, "delta_J": (d["validation_J"] - c["validation_J"]).to_numpy(),
+        "worse_T": (c["validation_rmse_t"] - d["validation_rmse_t"]).to_numpy()}))
 
 
 def gate_from(default: "pd.DataFrame", candidate: "pd.DataFrame") -> GateResult:
