@@ -154,3 +154,13 @@ def test_stacking_weighs_channels_by_their_noise():
     values = {c: np.full(3, 2.0) for c in cells.J_CHANNELS}
     out = D._stack(fr, values, np.ones(3, bool), {"t_air": 1.0, "rh_air": 2.0, "co2_air": 4.0})
     np.testing.assert_allclose(out, [2, 2, 2, 1, 1, 1, 0.5, 0.5, 0.5])
+
+
+def test_a_magnitude_from_the_fitting_coordinate_stays_in_range():
+    from glaudit.gap import effects as E
+
+    for name in E.EFFECTS:
+        e = E.get(name)
+        for z in (-0.5, 0.0, 1e-17, 0.5, 1.0, 1.5):
+            assert e.low <= D._magnitude(name, z) <= e.high
+            e.check(D._magnitude(name, z))

@@ -225,6 +225,13 @@ def refit(X: np.ndarray, N: np.ndarray, y: np.ndarray, groups: np.ndarray, keep:
 PROBE_STEP = 0.05
 
 
+def _magnitude(name: str, z: float) -> float:
+    """The magnitude of effect ``name`` at fitting coordinate ``z``, inside its range (the
+    round trip through the coordinate can land a last bit outside a bound)."""
+    e = E.get(name)
+    return float(np.clip(e.from_unit(z), e.low, e.high))
+
+
 def _nuisance(ctx, fr, selected: dict, base: dict, rows, sd) -> tuple[np.ndarray, list]:
     """Responses of the hourly channels to each selected effect's magnitude (per unit of its
     fitting coordinate), so that the fit may move the selection while it adds terms."""
@@ -233,7 +240,7 @@ def _nuisance(ctx, fr, selected: dict, base: dict, rows, sd) -> tuple[np.ndarray
         e = E.get(name)
         z = e.to_unit(value)
         dz = -PROBE_STEP if z > 0.5 else PROBE_STEP
-        sim = _channels(_replay(ctx, {**selected, name: e.from_unit(z + dz)}, None))
+        sim = _channels(_replay(ctx, {**selected, name: _magnitude(name, z + dz)}, None))
         if sim is None:
             continue
         cols.append(_stack(fr, {c: (sim[c] - base[c]) / dz for c in cells.J_CHANNELS}, rows, sd))
@@ -307,7 +314,7 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
             return record
     refitted = dict(selected)
     for (name, z), g in zip(nuisance, gamma):
-        refitted[name] = E.get(name).from_unit(z + float(g))
+        refitted[name] = _magnitude(name, z + float(g))
     record["selected_refit"] = refitted
     source = np.zeros((n, integrate.NS))
     for k, (j, b) in enumerate(zip(keep, beta)):
