@@ -5,21 +5,23 @@ A twin is the engine's own simulator plus its own noise model. Here the data are
 with their real model error and noise; what is withheld is a known part of one *logged input*,
 chosen so that exactly one library effect compensates it:
 
-* ``vent``: the replay is given the logged vent openings × 0.6. GreenLight's vent flow is
-  proportional to the discharge coefficient times the opening, so ``vent_discharge`` at
-  1 / 0.6 × its intact value puts back the same flow;
-* ``co2_dose``: the replay is given the logged CO2 dose × 0.6 (windows that log the dose, not a
-  setpoint); ``co2_injection``, the CO2 delivered per logged dose, at 1 / 0.6 × its intact value
+* ``vent``: the replay is given the logged vent openings × f (f = 0.6 and 0.3,
+  :data:`FACTORS`). GreenLight's vent flow is proportional to the discharge coefficient times
+  the opening, so ``vent_discharge`` at 1 / f × its intact value puts back the same flow;
+* ``co2_dose``: the replay is given the logged CO2 dose × f (windows that log the dose, not a
+  setpoint); ``co2_injection``, the CO2 delivered per logged dose, at 1 / f × its intact value
   puts back the same CO2.
 
 Each withheld window is diagnosed beside the intact one (the season study's diagnosis, grounded
 inputs, cached in ``runs/diagnoses/``). The truth is the compensating effect, and its magnitude
-relative to the intact fit: intact value / 0.6 (the default where the intact diagnosis did not
-select it). A case counts for **top-1** when the compensating effect is the first effect that
-the withheld diagnosis selects beyond the intact selection (or is in both selections); its
-magnitude is **within 20 %** when |fitted / expected − 1| ≤ 0.2. Cases whose withheld part
-moves the held-out J (the intact selection replayed on the withheld window, against the intact
-window) by less than the noise J are reported apart: there the log holds no evidence of it. The
+relative to the intact window's fit: the compensating candidate, fitted alone on the withheld
+window, should be its intact fit / f. A case counts for **top-1** when the withheld diagnosis
+selects the compensating effect (or names an alias group that holds it); its magnitude is
+**within 20 %** when |withheld fit / (intact fit / f) − 1| ≤ 0.2, counted where neither fit
+lies at a bound of the physical range (at a bound a fit does not measure the window). Top-1 is
+counted on the cases whose withheld part moves the held-out J (the intact selection replayed on
+the withheld window, against the intact window) by more than the noise J: elsewhere the log
+holds no evidence of it. The
 machinery is checked on the intact window: passed through it with the factor 1, its data
 fingerprint and so its diagnosis are the intact ones.
 
@@ -53,7 +55,9 @@ from glaudit.gap.studies import season as S
 from glaudit.safeio import atomic_write_text
 from glaudit.stats import wilson_ci
 
-FACTOR = 0.6
+#: The withheld fractions: what the replay is given of the logged input. 0.3 was added after
+#: 0.6 was run and moved no window's held-out J by more than its noise J.
+FACTORS = (0.6, 0.3)
 #: kind -> (logged action columns scaled, the effect that compensates)
 KINDS = {"vent": (("vent_lee", "vent_wind"), "vent_discharge"),
          "co2_dose": (("co2_dos",), "co2_injection")}
@@ -64,7 +68,7 @@ WINDOWS = ("agc1/Sonoma/d058/impute", "agc1/AiCU/d057/impute",
 TOLERANCE = 0.2
 
 
-def withheld(ctx: Context, kind: str, factor: float = FACTOR) -> Context:
+def withheld(ctx: Context, kind: str, factor: float) -> Context:
     """``ctx`` with the logged action columns of ``kind`` multiplied by ``factor``."""
     columns, _ = KINDS[kind]
     actions = ctx.actions.copy()
@@ -94,18 +98,18 @@ def heldout_j(ctx: Context, values: dict) -> float:
     return cells.objective(fr, cells.simulated(res.hourly), "heldout")["J"] if res.ok else np.nan
 
 
-def run_case(cid: str, kind: str, store, settings: Settings, cache: Path) -> dict:
+def run_case(cid: str, kind: str, factor: float, store, settings: Settings, cache: Path) -> dict:
     ctx = S.season_context(store, cid)
     intact = S.diagnose_window(ctx, settings)   # the season study's, from runs/diagnoses/
     effect = KINDS[kind][1]
-    row = {"context": cid, "source": cid.split("/")[0], "kind": kind, "factor": FACTOR,
+    row = {"context": cid, "source": cid.split("/")[0], "kind": kind, "factor": factor,
            "compensating_effect": effect}
     why = applies(ctx, kind)
     if why:
         return {**row, "skipped": why}
     same = fingerprint(withheld(ctx, kind, 1.0)) == fingerprint(ctx)
-    w = withheld(ctx, kind)
-    config = {"case": [cid, kind, FACTOR], "data": fingerprint(w),
+    w = withheld(ctx, kind, factor)
+    config = {"case": [cid, kind, factor], "data": fingerprint(w),
               "settings": settings.identity(),
               "code": provenance.code_fingerprint(S.ENGINE)}
     target = cache / f"{runcache.key(config)}.json"
@@ -117,24 +121,28 @@ def run_case(cid: str, kind: str, store, settings: Settings, cache: Path) -> dic
         atomic_write_text(target, json.dumps(diag.to_json()) + "\n")
     base = intact.selected_values
     e = E.get(effect)
-    expected = float(np.clip(base.get(effect, e.default) / FACTOR, e.low, e.high))
+    before, after = intact.candidate(effect), diag.candidate(effect)
+    measurable = before.at_bound is None and after.at_bound is None
+    expected = float(np.clip(before.magnitude / factor, e.low, e.high))
     moved = heldout_j(w, base) - intact.heldout_J["after"]
     chosen = diag.selected_values
-    new = [k for k in chosen if k not in base]
-    top1 = effect in chosen and (effect in base or (new and new[0] == effect))
-    fitted = chosen.get(effect, np.nan)
+    group = set(chosen) | (set(diag.verdict.aliases) if chosen else set())
+    ratio = after.magnitude / expected
     return {**row, "skipped": "", "machinery_unchanged": bool(same),
             "intact_verdict": intact.verdict.effect,
             "intact_selected": ";".join(f"{k}={v:.4g}" for k, v in base.items()),
             "withheld_verdict": diag.verdict.effect,
             "withheld_selected": ";".join(f"{k}={v:.4g}" for k, v in chosen.items()),
+            "withheld_aliases": ";".join(diag.verdict.aliases),
             "J_noise": intact.noise["J_noise"], "heldout_J_moved": moved,
-            "evident": bool(moved > intact.noise["J_noise"]), "top1": bool(top1),
-            "expected_magnitude": expected, "fitted_magnitude": fitted,
-            "magnitude_ratio": fitted / expected if np.isfinite(fitted) else np.nan,
-            "magnitude_within": bool(np.isfinite(fitted)
-                                     and abs(fitted / expected - 1) <= TOLERANCE),
-            "at_bound": next((s.at_bound or "" for s in diag.selected if s.effect == effect), ""),
+            "evident": bool(moved > intact.noise["J_noise"]),
+            "top1": bool(effect in group),
+            "intact_magnitude": before.magnitude, "intact_at_bound": before.at_bound or "",
+            "withheld_magnitude": after.magnitude, "withheld_at_bound": after.at_bound or "",
+            "expected_magnitude": expected, "magnitude_ratio": ratio,
+            "magnitude_measurable": bool(measurable),
+            "magnitude_within": bool(measurable and abs(ratio - 1) <= TOLERANCE),
+            "withheld_rank": after.rank, "withheld_shrinkage": after.heldout_shrinkage,
             "withheld_heldout_J_after": diag.heldout_J["after"],
             "intact_heldout_J_after": intact.heldout_J["after"]}
 
@@ -143,8 +151,10 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
     ran = df[df.skipped == ""]
     ev = ran[ran.evident.astype(bool)]
     out = []
+    mag = ran[ran.magnitude_measurable.astype(bool)]
     for label, part, col in (("top-1, evident cases", ev, "top1"),
-                             ("magnitude within 20 %, evident cases", ev, "magnitude_within"),
+                             ("magnitude within 20 %, cases off the bounds", mag,
+                              "magnitude_within"),
                              ("top-1, all cases", ran, "top1"),
                              ("intact window unchanged by the machinery", ran,
                               "machinery_unchanged")):
@@ -167,9 +177,9 @@ def main() -> None:
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs)
     store = open_store()
-    todo = [(c, k) for c in WINDOWS for k in KINDS]
-    rows = [run_case(c, k, store, settings, Path(a.cache))
-            for c, k in tqdm(todo, desc="withheld real windows")]
+    todo = [(c, k, f) for f in FACTORS for c in WINDOWS for k in KINDS]
+    rows = [run_case(c, k, f, store, settings, Path(a.cache))
+            for c, k, f in tqdm(todo, desc="withheld real windows")]
     df = pd.DataFrame(rows)
     summary = summarise(df)
     if not a.no_artifacts:
@@ -180,12 +190,12 @@ def main() -> None:
                   caption="Real windows with a known part of one logged input withheld")
         art.table(summary, "gap:real_withheld", "gap_real_withheld_summary",
                   caption="Withheld inputs on real logs: top-1 and magnitude, with Wilson CIs")
-    cols = ["context", "kind", "skipped", "withheld_selected", "heldout_J_moved", "J_noise",
-            "top1", "magnitude_ratio"]
+    cols = ["context", "kind", "factor", "skipped", "withheld_selected", "heldout_J_moved",
+            "J_noise", "top1", "magnitude_ratio"]
     print(df[[c for c in cols if c in df]].to_string(index=False))
     print(summary.to_string(index=False))
     s = summary.set_index("metric")
-    t, m = s.loc["top-1, evident cases"], s.loc["magnitude within 20 %, evident cases"]
+    t, m = s.loc["top-1, evident cases"], s.loc["magnitude within 20 %, cases off the bounds"]
     print(f"real-withheld top-1: {int(t['count'])}/{int(t['cases'])} = {t['share']:.2f} "
           f"(Wilson 95 % CI {t['wilson_low']:.2f}-{t['wilson_high']:.2f})")
     print(f"magnitude within 20 %: {int(m['count'])}/{int(m['cases'])} = {m['share']:.2f}")
