@@ -187,6 +187,8 @@ def build(notebooks_dir: Path, figures_dir: Path, tables_dir: Path, out: Path, *
             nb = nbformat.read(nb_path, as_version=4)
             title, question = _question(nb)
             body, _ = exporter.from_notebook_node(_scrub_notebook(nb, prefixes))
+            body = body.replace('alt="No description has been provided for this image"',
+                                f'alt="a figure of {html.escape(stem)}: {html.escape(title)}"')
             body = _page(f"{stem} — {title}",
                          f"<div class='notebook'>{body}</div>{_made_here(mine)}", depth=1)
             (site / "notebooks" / f"{stem}.html").write_text(body)
