@@ -127,6 +127,9 @@ def test_twin_diagnose_round_trip_names_the_withheld_effect(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "verdict sensor_offset_t" in printed
     assert "within measurement noise" not in printed  # above noise: no family-wise bound
+    # explained: the discovery stage is not run, and says why, in the record and the summary
+    assert d["discovered"]["ran"] is False and d["discovered"]["note"].startswith("not run")
+    assert "discovery beyond the library: not run" in printed
 
 
 def test_diagnosis_is_deterministic_with_a_seed(ctx):

@@ -198,6 +198,7 @@ def test_index_headlines_come_from_the_committed_tables(tmp_path):
     assert report_site.headlines(tmp_path / "none") == []
     on_paper = " ".join(report_site.headlines(paths.TABLES))
     assert "gap:benchmark_pooled" in on_paper and "gap:facilities" in on_paper
+    assert "gap:discovery" in on_paper and "gap:real_withheld" in on_paper
 
 
 def test_a_figure_page_lists_the_claims_of_the_artifact_it_shows(tmp_path):
@@ -242,4 +243,5 @@ def test_every_figure_page_has_a_caption(tmp_path):
           "profile": "paper", "commit": "abc"}]
     report_site._artifact_page(site, "fig:co2_bins", e, tmp_path, tmp_path, claims)
     page = (site / "artifacts" / "fig_co2_bins.html").read_text()
-    assert "<figure><img" in page and "<figcaption><p><em>The preprint's caption" in page
+    assert "<figure><img" in page and "<figcaption><p>Left: the day" in page
+    assert "<em>The preprint's caption:</em> Two-replay CO2" in page

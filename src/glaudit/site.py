@@ -395,8 +395,9 @@ def _artifact_links(ids) -> str:
 
 def headlines(tables_dir: Path) -> list[str]:
     """HTML paragraphs for the index, each from a committed table when it is there: the gap
-    benchmark's pooled top-1 (``gap_benchmark_pooled``) and the real greenhouses' held-out gap
-    per edition (``gap_facilities``)."""
+    benchmark's pooled top-1 (``gap_benchmark_pooled``), the real greenhouses' held-out gap
+    per edition (``gap_facilities``), and discovery on driver twins and withheld inputs on real
+    logs (``gap_discovery_summary``, ``gap_real_withheld_summary``)."""
     out = []
     pooled = tables_dir / "gap_benchmark_pooled.csv"
     if pooled.is_file():
@@ -422,6 +423,29 @@ def headlines(tables_dir: Path) -> list[str]:
                    "measure, and after the selected effects)</p><table><tr><th>edition</th>"
                    "<th>windows</th><th>gl-gym inputs</th><th>grounded inputs</th>"
                    f"<th>after effects</th></tr>{rows}</table>")
+    parts = []
+    disc = tables_dir / "gap_discovery_summary.csv"
+    if disc.is_file():
+        d = pd.read_csv(disc).set_index("metric")
+        r, n = d.loc["driver twins: right"], d.loc["null twins: a term found"]
+        parts.append(f"on twins withholding a source outside the library (<a href='artifacts/"
+                     f"{_slug('gap:discovery')}.html'>gap:discovery</a>) the first term names "
+                     f"its balance and driver on {int(r['count'])} of {int(r['cases'])} "
+                     f"({r.share:.2f}, Wilson 95 % CI {r.wilson_low:.2f} to "
+                     f"{r.wilson_high:.2f}), and a term is found on {int(n['count'])} of "
+                     f"{int(n['cases'])} null twins")
+    held = tables_dir / "gap_real_withheld_summary.csv"
+    if held.is_file():
+        h = pd.read_csv(held).set_index("metric")
+        m, t = h.loc["magnitude within 20 %, cases off the bounds"], h.loc["top-1, evident cases"]
+        parts.append(f"on real windows with part of a logged input withheld (<a href='artifacts/"
+                     f"{_slug('gap:real_withheld')}.html'>gap:real_withheld</a>) the "
+                     f"compensating effect's fit moves by the withheld factor to within 20 % on "
+                     f"{int(m['count'])} of {int(m['cases'])} cases, and it is selected on "
+                     f"{int(t['count'])} of the {int(t['cases'])} cases whose withheld part "
+                     "shows above noise")
+    if parts:
+        out.append("<p><b>Beyond the library and beyond twins</b>: " + "; ".join(parts) + ".</p>")
     return out
 
 
