@@ -27,7 +27,8 @@ fingerprint and so its diagnosis are the intact ones.
 
 Windows (declared before any case ran): two per edition for AGC1, AGC2, AGC3-exp1 and AGC4,
 among the season windows whose inputs close and whose selection leaves room for one more effect
-(at most two of ``max_effects`` = 3 selected).
+(at most two of ``max_effects`` = 3 selected); and a second set of eight, declared after the
+first set's results (:data:`EXTRA_WINDOWS`, at 0.3 only).
 
     GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_real_withheld.py
 
@@ -65,6 +66,15 @@ WINDOWS = ("agc1/Sonoma/d058/impute", "agc1/AiCU/d057/impute",
            "agc2/Reference/d015/impute", "agc2/Reference/d071/impute",
            "agc3-exp1/Koala/d021/impute", "agc3-exp1/Reference/d021/impute",
            "agc4/Trigger/d001/impute", "agc4/Trigger/d039/impute")
+#: A second set of windows, declared after the first set's results (4 of its 24 cases showed
+#: above noise, all at 0.3), run at the factor that shows: one more AGC1 window, four AGC2
+#: (which log their CO2 dose), two AGC3-exp1 and one AGC3-exp2, each with at most two effects
+#: selected and its inputs closing.
+EXTRA_WINDOWS = ("agc1/deep_greens/d058/impute", "agc2/Reference/d029/impute",
+                 "agc2/Reference/d099/impute", "agc2/Reference/d113/impute",
+                 "agc2/Reference/d127/impute", "agc3-exp1/CVA/d023/impute",
+                 "agc3-exp1/MondayLettuce/d043/impute", "agc3-exp2/Reference/d019/impute")
+EXTRA_FACTORS = (0.3,)
 TOLERANCE = 0.2
 
 
@@ -177,7 +187,8 @@ def main() -> None:
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs)
     store = open_store()
-    todo = [(c, k, f) for f in FACTORS for c in WINDOWS for k in KINDS]
+    todo = [(c, k, f) for f in FACTORS for c in WINDOWS for k in KINDS] + \
+        [(c, k, f) for f in EXTRA_FACTORS for c in EXTRA_WINDOWS for k in KINDS]
     rows = [run_case(c, k, f, store, settings, Path(a.cache))
             for c, k, f in tqdm(todo, desc="withheld real windows")]
     df = pd.DataFrame(rows)
