@@ -56,6 +56,7 @@ from glaudit.data import grounding
 from glaudit.data.contract import Context
 from glaudit.gap import cells
 from glaudit.gap import effects as E
+from glaudit.gap.fitting import _split as split_effects
 from glaudit.gap.settings import Settings
 from glaudit.gap.window import prepare
 
@@ -76,6 +77,7 @@ DRIVERS = (
     ("co2_diff", "ppm", "CO2 inside - outside"),
 )
 DRIVER_UNITS = {n: u for n, u, _ in DRIVERS}
+DRIVER_DESCRIPTIONS = {n: text for n, _, text in DRIVERS}
 #: The balances a source enters, in :data:`glaudit.integrate.SOURCES` order, with their units.
 BALANCES = (("heat", "W m-2"), ("vapour", "kg m-2 s-1"), ("co2", "mg m-2 s-1"))
 #: Flux of a standardised driver's source when its response is measured (small, so that the
@@ -132,8 +134,7 @@ def drivers(ctx: Context, states: pd.DataFrame) -> pd.DataFrame:
 # ------------------------------------------------------------------------ simulations
 def _replay(ctx: Context, selected: dict, source: np.ndarray | None) -> R.ReplayResult:
     """The replay with the selected effects and an (N, 3) source."""
-    model = {k: v for k, v in selected.items() if E.get(k).kind == "model"}
-    sensor = {k: v for k, v in selected.items() if k not in model}
+    model, sensor = split_effects(selected)
     scenario = E.scenario(model)
     if source is not None:
         scenario.sources = [lambda d, s=source: s]
@@ -326,7 +327,7 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
             "balance": balance, "driver": name, "driver_units": DRIVER_UNITS[name],
             "units": f"{dict(BALANCES)[balance]} per {DRIVER_UNITS[name]}",
             "coefficient": float(b * per_unit), "ci_low": float(lo), "ci_high": float(hi),
-            "description": dict((d[0], d[2]) for d in DRIVERS)[name]})
+            "description": DRIVER_DESCRIPTIONS[name]})
     for bi, (balance, units) in enumerate(BALANCES):
         if source[:, bi].any():
             record["fluxes"].append({"balance": balance, "units": units,
@@ -355,10 +356,10 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
     return record
 
 
-def should_run(diag, engine_settings: dict | None = None) -> tuple[bool, str]:
+def should_run(diag) -> tuple[bool, str]:
     """Whether a diagnosis leaves something to discover: its held-out J after the selection
-    exceeds ``residual_factor`` × the noise J (else: why not)."""
-    st = engine_settings or diag.settings
+    exceeds ``residual_factor`` × the noise J and no input's closure fails (else: why not)."""
+    st = diag.settings
     if diag.verdict.effect == "input_problem":
         return False, ("not run: an input's energy closure fails (verdict input_problem); mend "
                        "the input before looking for missing physics")
