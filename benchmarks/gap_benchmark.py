@@ -304,6 +304,9 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
            "any_supported": any(c.supported for c in diag.candidates),
            "top_candidate": top.effect, "top_shrinkage": top.heldout_shrinkage,
            "top_ci_low": top.ci_low, "top_p_family": top.family_p,
+           "selected_on": (diag.judge or {}).get("selected_on", "heldout"),
+           "proposed": (diag.judge or {}).get("proposed"),
+           "judge_confirmed": (diag.judge or {}).get("confirmed"),
            "seconds": seconds}
     atomic_write_text(target, json.dumps(row, indent=1, default=float) + "\n")
     return row
@@ -551,6 +554,8 @@ def main() -> None:
     ap.add_argument("--split", choices=list(SPLITS), default="reported")
     ap.add_argument("--max-cases", type=int, default=None, help="the first N cases only")
     ap.add_argument("--n-jobs", type=int, default=2)
+    ap.add_argument("--select-on", choices=["scoring", "heldout"], default="scoring",
+                    help="where the diagnosis ranks and selects (Settings.select_on)")
     ap.add_argument("--cache", default=str(paths.BUILD / "gap_benchmark"))
     ap.add_argument("--no-artifacts", action="store_true",
                     help="print only; do not write tables/ and figures/")
@@ -558,7 +563,7 @@ def main() -> None:
                     help="pool every split whose cases have all run with the current engine "
                          "(no case is run) and tabulate each split's reported history")
     a = ap.parse_args()
-    settings = Settings(n_jobs=a.n_jobs)
+    settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on)
     if a.pool:
         return pool_main(a, settings)
     store = open_store()

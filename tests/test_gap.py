@@ -163,17 +163,32 @@ def test_null_twin_supports_nothing_and_says_the_gap_is_within_noise(tmp_path, c
                  "--out", str(out), "--n-jobs", "2"]) == 0
     printed = capsys.readouterr().out
     d = json.loads((out / "diagnosis.json").read_text())
-    top = d["candidates"][0]
     assert d["verdict"]["effect"] == "none" and "verdict none" in printed
     assert not any(c["supported"] for c in d["candidates"])
-    # a null twin's gap is within noise, so the family-wise max-T test was run and applied
     assert not d["noise"]["gap_exceeds_noise"]
+    # ranked and selected on the scoring half; what it proposed the held-out half rejects
+    judge = d["judge"]
+    assert judge["selected_on"] == "scoring" and judge["confirmed"] is not True
+    assert "selected on the scoring half" in printed
+    assert all(c["ranked_on"] == "scoring" for c in d["candidates"])
+    ranks = [c["selection_shrinkage"] for c in d["candidates"]]
+    assert ranks == sorted(ranks, reverse=True)
+    # ranked, selected and judged on the held-out half (the engine before issue 34): the
+    # family-wise max-T test over the library decides within noise
+    legacy = tmp_path / "legacy"
+    assert main(["diagnose", "--data", str(twin_dir), "--effects",
+                 "sensor_offset_t,sensor_offset_rh,sensor_offset_co2,sensor_lag_co2",
+                 "--out", str(legacy), "--n-jobs", "2", "--select-on", "heldout"]) == 0
+    printed = capsys.readouterr().out
+    d = json.loads((legacy / "diagnosis.json").read_text())
+    top = d["candidates"][0]
+    assert d["verdict"]["effect"] == "none" and d["judge"]["selected_on"] == "heldout"
     ft = d["noise"]["family_test"]
     assert ft["alpha"] == 0.01 and ft["draws"] == 4000 and ft["critical_shrinkage"] > 0
     assert all(0 < c["family_p"] <= 1 for c in d["candidates"])
     assert top["family_p"] > 0.01 or not top["ci_low"] > 0
-    assert ("pass the family-wise max-T test over 4 candidates under the noise model (1% in "
-            f"all); the top one, {top['effect']}, has p = {top['family_p']:.4f} (supported only "
+    assert ("pass the family-wise max-T test over 4 candidates under the noise model; the top "
+            f"one, {top['effect']}, has p = {top['family_p']:.4f} (supported only "
             "at or below 0.01)") in printed
 
 
@@ -189,13 +204,34 @@ def _window(fr, sim0, weights=None, blocks=None, j_noise=0.1, gap_exceeds_noise=
                   gap_exceeds_noise)
 
 
-def test_within_noise_a_candidate_needs_the_family_wise_p():
-    """Above noise the held-out CI decides; within noise the max-T p must be at most
-    family_alpha too."""
+def test_selected_on_the_scoring_half_the_support_test_reads_that_half_only():
+    """Selecting on the scoring half, the support test reads the scoring half's shrinkage
+    and CI (the held-out figures and any family-wise p play no part: the held-out judge tests
+    what was selected)."""
     from glaudit.gap.judging import Judged, passes
     from glaudit.gap.settings import Settings
 
     s = Settings()
+
+    def cand(sel_lo, sel=0.2, held_lo=-0.5):
+        return Judged("leakage", {"leakage": 1e-4}, None, 0.1, -0.3, held_lo, 0.3, 0.5, 10, 0,
+                      family_p=0.9, sel_shrinkage=sel, sel_ci_low=sel_lo, sel_ci_high=0.4)
+
+    assert passes(cand(0.05), True, s) and passes(cand(0.05), False, s)
+    assert not passes(cand(-0.01), True, s)
+    assert not passes(cand(0.05, sel=0.04), True, s)
+    assert cand(0.05).rank_shrinkage == 0.2
+    with pytest.raises(ConfigError, match="select_on"):
+        Settings(select_on="both")
+
+
+def test_within_noise_a_candidate_needs_the_family_wise_p():
+    """Selecting on the held-out half: above noise the held-out CI decides; within noise the
+    max-T p must be at most family_alpha too."""
+    from glaudit.gap.judging import Judged, passes
+    from glaudit.gap.settings import Settings
+
+    s = Settings(select_on="heldout")
 
     def cand(lo, family_p=None, shrink=0.2):
         return Judged("leakage", {"leakage": 1e-4}, None, 0.1, shrink, lo, 0.3, 0.5, 10, 0,
@@ -248,7 +284,7 @@ def test_a_tie_is_broken_by_cross_fitted_evidence_over_the_whole_window(ctx, mon
     from glaudit.gap.judging import Judged, cross_fitted, resolve_tie
     from glaudit.gap.settings import Settings
 
-    s = Settings(n_jobs=1, n_boot=200)
+    s = Settings(n_jobs=1, n_boot=200, select_on="heldout")
     fr = C.frame(ctx, s.block_hours)
     scale = {"t_air": 1.0, "rh_air": 4.0, "co2_air": 100.0}
     shifted = lambda k: {c: fr.obs[c] + k * scale[c] for c in C.J_CHANNELS}
@@ -281,6 +317,87 @@ def test_a_tie_is_broken_by_cross_fitted_evidence_over_the_whole_window(ctx, mon
     assert resolve_tie(a, b, tie([0.50, 0.10], [-0.01, 0.0], (0.4, 0.1, 0.6)), True, s) is None
     weak = cand("a", shifted(0.0), lo=-0.1)             # the leader's own held-out CI fails
     assert resolve_tie(weak, b, cf, True, s) is None
+
+
+def _scoring_window(fr, sim0, j_noise=0.1, gap_exceeds_noise=True):
+    """A window that selects on the scoring half (``select_on`` scoring)."""
+    from glaudit.gap.window import HalfView
+
+    w = _window(fr, sim0, j_noise=j_noise, gap_exceeds_noise=gap_exceeds_noise)
+    sb = np.unique(fr.block[fr.scoring])
+    w.sel = HalfView("scoring", sb, C.bootstrap_weights(len(sb), 200, 4),
+                     C.block_sse(fr, sim0, fr.scoring), C.objective(fr, sim0, "scoring")["J"])
+    return w
+
+
+def test_selecting_on_the_scoring_half_a_tie_is_cross_fitted_without_the_held_out_half(
+        ctx, monkeypatch):
+    """The scoring half's earlier blocks predict its later ones and the reverse; the held-out
+    log is never read (changing it changes nothing)."""
+    from dataclasses import replace as dc_replace
+
+    from glaudit.gap import judging
+    from glaudit.gap.judging import Judged, cross_fitted
+    from glaudit.gap.settings import Settings
+
+    s = Settings(n_jobs=1, n_boot=200)
+    fr = C.frame(ctx, s.block_hours)
+    early, late = fr.rows("scoring_early"), fr.rows("scoring_late")
+    assert early.any() and late.any() and not (early & late).any()
+    assert ((early | late) == fr.scoring).all()
+    assert fr.time[early].max() < fr.time[late].min()
+    scale = {"t_air": 1.0, "rh_air": 4.0, "co2_air": 100.0}
+    shifted = lambda k: {c: fr.obs[c] + k * scale[c] for c in C.J_CHANNELS}
+    seen = []
+
+    def parallel_map(fn, tasks, **kw):
+        seen.extend(t[5] for t in tasks)
+        # a fits every fold exactly; b's fit to either fold misses by one unit
+        return [{"effect": t[2], "values": {t[2]: 1.0}, "ok": True,
+                 "sim": shifted(0.0 if t[2] == "a" else 1.0), "scoring_J": 0.0,
+                 "evaluations": 1, "failures": 0} for t in tasks]
+
+    monkeypatch.setattr(judging, "parallel_map", parallel_map)
+    cand = lambda name: Judged(name, {name: 1.0}, shifted(5.0), 0.0, 0.5, 0.3, 0.7, 1.0, 10, 0)
+    out = cross_fitted(_scoring_window(fr, shifted(2.0)), [cand("a"), cand("b")], s)
+    assert seen == ["scoring_early", "scoring_late"] * 2
+    assert out["shrinkage"][0] == pytest.approx(1.0) and out["shrinkage"][1] == pytest.approx(0.5)
+    other = dc_replace(fr, obs={c: np.where(fr.heldout, fr.obs[c] + 50.0, fr.obs[c])
+                                for c in fr.obs})
+    again = cross_fitted(_scoring_window(other, shifted(2.0)), [cand("a"), cand("b")], s)
+    assert again == out
+
+
+def test_the_held_out_judge_confirms_or_rejects_what_the_scoring_half_selected(ctx):
+    """The first effect stands only if its scoring-half fit shrinks the held-out J (CI above
+    zero); of an alias group the member that does names it; a rejected proposal leaves
+    nothing selected, with the proposal on record."""
+    from glaudit.gap.diagnose import Choice, heldout_judge
+    from glaudit.gap.judging import Judged
+    from glaudit.gap.settings import Settings
+
+    s = Settings(n_jobs=1, n_boot=200)
+    fr = C.frame(ctx, s.block_hours)
+    scale = {"t_air": 1.0, "rh_air": 4.0, "co2_air": 100.0}
+    # the default simulation misses the log by 2 units in the scoring half, 1 in the held-out
+    miss = lambda ks, kh: {c: fr.obs[c] + np.where(fr.scoring, ks, kh) * scale[c]
+                           for c in C.J_CHANNELS}
+    w = _scoring_window(fr, miss(2.0, 1.0))
+    good = Judged("good", {"good": 1.0}, miss(0.0, 0.1), 0.0, 0.9, 0.8, 0.95, 1.0, 10, 0)
+    bad = Judged("bad", {"bad": 1.0}, miss(0.0, 3.0), 0.0, -2.0, -2.5, -1.5, 1.0, 10, 0)
+    for lead, aliases, named in ((good, [], "good"), (bad, [], None), (bad, ["good"], "good")):
+        choice = Choice(dict(lead.values), lead.sim, lead, "test")
+        j = heldout_judge(w, choice, [lead, good] if lead is bad else [lead], (
+            dict(lead.values), lead.sim, [(tuple(lead.values), lead.sim)]), aliases, s, False)
+        assert j.record["proposed"] == [lead.effect] and j.record["named"] == named
+        assert j.record["confirmed"] is (named is not None)
+        assert j.selected == ({} if named is None else {named: 1.0})
+        if named is None:
+            assert j.sim is w.sim0 and j.lead is None
+        else:
+            assert j.record["steps"][0]["heldout_shrinkage"] > 0.5
+    # a group of two is tested at the Bonferroni level
+    assert j.record["members"][0]["level"] == pytest.approx(1 - 0.05 / 2)
 
 
 def test_aliases_are_candidates_that_reproduce_the_leads_change(ctx):

@@ -70,12 +70,35 @@ def test_on_pure_noise_the_family_wise_level_holds():
     assert 0.01 <= hits / 300 <= 0.10, hits
 
 
+def _scoring_choice(fr: C.Frame, sim0: dict, grids: dict) -> str:
+    """The candidate whose grid fit has the least scoring J (what the diagnosis selecting on
+    the scoring half would take), computed directly."""
+    def j(sim):
+        return C.objective(fr, sim, "scoring")["J"]
+    return min(grids, key=lambda k: min([j(sim0)] + [j(s) for s in grids[k]]))
+
+
+def test_on_pure_noise_the_selection_aware_p_holds_its_level():
+    """Selecting on the scoring half and testing only the chosen candidate on the held-out
+    half: over 300 noise-only logs its p_selected is at most 0.05 in about 5 % of them."""
+    sim0, hits = _sim0(), 0
+    grids = _grids(sim0)
+    for seed in range(300):
+        fr = _frame(_noisy(sim0, seed))
+        res = N.max_t(fr, sim0, grids, SD, draws=400, seed=20_000 + seed, alpha=0.05)
+        hits += res.p_selected[_scoring_choice(fr, sim0, grids)] <= 0.05
+    assert 0.01 <= hits / 300 <= 0.10, hits
+
+
 def test_a_planted_effect_gets_a_small_p_and_the_others_do_not():
     sim0 = _sim0()
     obs = _noisy(sim0, 3)
     obs["rh_air"] = obs["rh_air"] + 2.0 * SD["rh_air"] * (np.arange(HOURS) % 24 < 6)
     res = N.max_t(_frame(obs), sim0, _grids(sim0), SD, draws=2000, seed=1, alpha=0.05)
     assert res.p["night_rh"] <= 0.01
+    assert res.p_selected["night_rh"] <= 0.01   # fewer to beat: one chosen, not the best of all
+    assert res.p_selected["night_rh"] <= res.p["night_rh"]
+    assert _scoring_choice(_frame(obs), sim0, _grids(sim0)) == "night_rh"
     assert res.shrinkage["night_rh"] > res.critical
     assert max(res.shrinkage[k] for k in SHAPES if k != "night_rh") < res.shrinkage["night_rh"]
 

@@ -21,6 +21,7 @@ import sys
 import threading
 
 from glaudit.errors import GlauditError
+from glaudit.gap.settings import SELECT_ON
 
 
 def _store_args(p: argparse.ArgumentParser) -> None:
@@ -311,7 +312,8 @@ def cmd_diagnose(a) -> int:
         from glaudit.executor import SCHEDULER_ENV
         os.environ[SCHEDULER_ENV] = a.scheduler
     with output_directory(a.out, force=a.force, inputs=inputs, protect=_source(a)) as tmp:
-        diag = diagnose(ctx, Settings(effects=chosen, seed=a.seed, n_jobs=a.n_jobs),
+        diag = diagnose(ctx, Settings(effects=chosen, seed=a.seed, n_jobs=a.n_jobs,
+                                       select_on=a.select_on),
                         source=source)
         with_discovery(ctx, diag)
         output.write(diag, tmp)
@@ -344,13 +346,22 @@ def print_diagnosis(name: str, diag) -> None:
     for b in v.beyond_bounds:
         print(f"  beyond the library: {b['pushes']}")
     noise, st = diag.noise, diag.settings
+    judge = diag.judge or {}
+    if judge.get("selected_on") == "scoring":
+        print_judge(judge)
     if not noise["gap_exceeds_noise"]:
         top = diag.candidates[0]
+        said = (f"the selection-aware Monte Carlo test under the noise model: p = "
+                f"{judge['p_selected']:.4f} for {judge['lead']}" if judge.get("p_selected")
+                is not None else "the selection-aware Monte Carlo test under the noise model "
+                "(run only when the held-out CI passes)")
+        if judge.get("selected_on") != "scoring":
+            said = (f"the family-wise max-T test over {len(st['effects'])} candidates under the "
+                    f"noise model; the top one, {top.effect}, has p = "
+                    + (f"{top.family_p:.4f}" if top.family_p is not None else "-"))
         print(f"  the held-out gap is within measurement noise (J {held['before']:.3f}"
-              f" <= {st['none_factor']} x noise J {noise['J_noise']:.3f}): a candidate must also "
-              f"pass the family-wise max-T test over {len(st['effects'])} candidates under the "
-              f"noise model ({st['family_alpha']:.0%} in all); the top one, {top.effect}, has "
-              f"p = {top.family_p:.4f} (supported only at or below {st['family_alpha']})")
+              f" <= {st['none_factor']} x noise J {noise['J_noise']:.3f}): the first effect must "
+              f"also pass {said} (supported only at or below {st['family_alpha']})")
     if v.aliases:
         print(f"  aliases of {diag.selected[0].effect}: {', '.join(v.aliases)} (fitted, each "
               f"reproduces all but {st['alias_ratio']:.0%} of its change; this window cannot "
@@ -359,6 +370,20 @@ def print_diagnosis(name: str, diag) -> None:
         print(f"  ambiguous: {' or '.join(v.ambiguous)} (the window cannot tell them apart; "
               "neither is supported)")
     print_discovery(diag.discovered)
+
+
+def print_judge(judge: dict) -> None:
+    """The held-out judge's lines: what the scoring half proposed and what the held-out half
+    says of each step."""
+    if not judge.get("proposed"):
+        print("  selected on the scoring half: nothing proposed")
+        return
+    print(f"  selected on the scoring half: {', '.join(judge['proposed'])}; the held-out half "
+          f"{'confirms' if judge['confirmed'] else 'does not confirm'} the first "
+          f"({judge['test']})")
+    for r in judge.get("steps", []):
+        print(f"    held-out shrinkage of {' + '.join(r['effects'])} over the step before: "
+              f"{r['heldout_shrinkage']:.1%} (95 % CI {r['ci_low']:.1%} to {r['ci_high']:.1%})")
 
 
 def print_discovery(found: dict | None) -> None:
@@ -528,6 +553,10 @@ def _gap_commands(sub) -> None:
                     "with it) or grounded (the lamp power, both heating circuits and the "
                     "heating energy the log measured; see glaudit.data.grounding)")
     dg.add_argument("--seed", type=_seed, default=0, help="bootstrap seed (0 or more)")
+    dg.add_argument("--select-on", choices=list(SELECT_ON), default="scoring",
+                    help="where candidates are ranked and selected: scoring (default; the "
+                    "held-out half only judges) or heldout (ranked, selected and judged on the "
+                    "held-out half, as before issue 34: optimistic)")
     dg.add_argument("--n-jobs", type=_positive, default=None,
                     help="parallel workers (default: cores)")
     dg.add_argument("--scheduler", metavar="ADDRESS", help="fit candidates on a Dask cluster")

@@ -43,8 +43,10 @@ PIPE_ON = 5.0                        # °C above air
 LAMP_ON = 50.0                       # % on
 HOUR_BIN = 4                         # hours per hour-of-day cell
 ALL = "all hours"
-#: The diagnosis's halves: fitted on, held out (judged on), both.
-HALVES = ("scoring", "heldout", "all")
+#: The diagnosis's halves: fitted on, held out (judged on), both; and the scoring half's two
+#: folds (its earlier and later bootstrap blocks), on which a tie is cross-fitted without
+#: looking at the held-out half.
+HALVES = ("scoring", "heldout", "all", "scoring_early", "scoring_late")
 
 
 @dataclass
@@ -66,6 +68,10 @@ class Frame:
         """The rows of one of :data:`HALVES`; any other name is refused."""
         if half not in HALVES:
             raise ConfigError(f"half must be one of {HALVES}, not {half!r}")
+        if half.startswith("scoring_"):
+            blocks = np.unique(self.block[self.scoring])
+            early = np.isin(self.block, blocks[:(len(blocks) + 1) // 2]) & self.scoring
+            return early if half == "scoring_early" else self.scoring & ~early
         return {"scoring": self.scoring, "heldout": ~self.scoring,
                 "all": np.ones_like(self.scoring)}[half]
 

@@ -1,57 +1,67 @@
 """Sim-to-real gap diagnosis of one context: where the gap lies, which named effect causes it,
 and how far the held-out gap shrinks once it is added.
 
-The procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
-``benchmarks/gap_benchmark.py`` before its reported run):
+The window is split at ``split_time`` into a *scoring* half (fitted on) and a *held-out* half.
+Candidates are ranked and selected on the *selection half*, ``Settings.select_on``: the
+scoring half by default, so that the held-out half only judges what was selected (stage 5);
+``heldout`` ranks, selects and judges on the held-out half, as the engine did before issue 34,
+and is kept to compare the two. Every statistic below that decides is computed on the
+selection half; every held-out figure is reported beside it. The procedure (all thresholds in
+:class:`Settings`, fixed on the tuning twins of ``benchmarks/gap_benchmark.py`` before its
+reported run):
 
 1. **Where.** Replay the logged actions through default GreenLight; hourly residuals
    (simulated − logged) are split into channel × regime cells (:mod:`glaudit.gap.cells`) with
    block-bootstrap CIs; per channel the MSE is split into bias, amplitude and phase. The
    replay's own input tracking (pipe temperature, CO2 dosing) is reported apart.
-2. **Which.** Every candidate effect's magnitude is fitted on the *scoring* half (bounded
+2. **Which.** Every candidate effect's magnitude is fitted on the scoring half (bounded
    scalar optimisation, ``scipy.optimize.minimize_scalar``, in the effect's fitting coordinate)
-   and judged on the *held-out* half: shrinkage = 1 − J_after / J_before with a block-bootstrap
-   CI, per cell too, and the cosine similarity of its sensitivity pattern over the cells with
-   the observed gap. The top candidate is *supported* when its shrinkage CI excludes zero, its
-   shrinkage is at least ``min_shrinkage`` and it beats the runner-up by ``margin`` — or, when
-   it does not, the runner-up, fitted on top of it, shrinks the held-out gap further than the
-   top candidate alone (by ``min_step_gain`` of J_before, CI excluding zero: the two are
-   complementary, not alternatives). Two within the margin that are not complementary are
-   *aliases* when the runner-up, fitted, reproduces all but ``alias_ratio`` of the top
-   candidate's change to the simulation over the whole window (:func:`alias_measures`, in the
-   units of J): the window moves the simulation so nearly alike under either (wind-driven
-   ventilation and discharge coefficient when wind dominates the stack effect, say) that its
-   log cannot tell them apart; the top one is selected and the verdict names the group.
-   Otherwise they are alternatives that one half cannot tell apart: both are refitted on the
-   held-out half and judged on the scoring half, and the one whose shrinkage over the whole
-   window, each half predicted by the magnitude fitted on the other (:func:`cross_fitted`), is
-   ahead by the margin, with its own CI and the paired difference's CI excluding zero, is
-   supported (``tie_break`` records both); otherwise the two are *ambiguous*
-   (``verdict.ambiguous`` names them) and neither is supported. Whichever way the first effect
-   is chosen, every other candidate that passes the support test is compared with it
-   (``identifiability``), and those within ``alias_ratio`` are its aliases
-   (``verdict.aliases``): the verdict names a group, not one effect, when the data cannot. When
-   the held-out gap does not exceed measurement noise (J_before ≤ ``none_factor`` × J_noise)
-   the existence of a gap is itself in question, and the top candidate must also pass a
-   family-wise test over the library (:mod:`glaudit.gap.nulltest`): its max-T p under the
-   diagnosis's noise model, the share of ``n_null_draws`` noise series in which some candidate,
-   fitted on the scoring half, shrinks the held-out gap as much, must be at most
-   ``family_alpha``. Under that noise model the chance that trying every effect on pure noise
-   passes one is ``family_alpha``, however few held-out blocks there are (a bound from a block
-   bootstrap of the held-out half would not be: its six 6-hour blocks rarely reach the far
-   tail). Greedy forward selection then adds effects (each new one fitted
-   with the selected ones, then all refitted by one coordinate sweep) while the held-out J
+   and weighed on the selection half: shrinkage = 1 − J_after / J_before with a block-bootstrap
+   CI (on the scoring half an in-sample figure: each candidate has one magnitude, so they are
+   compared like with like), per cell too, and the cosine similarity of its sensitivity
+   pattern over the cells with the observed gap. The top candidate is *supported* when its
+   shrinkage CI excludes zero, its shrinkage is at least ``min_shrinkage`` and it beats the
+   runner-up by ``margin`` — or, when it does not, the runner-up, fitted on top of it, shrinks
+   the gap further than the top candidate alone (by ``min_step_gain`` of J_before, CI
+   excluding zero: the two are complementary, not alternatives). Two within the margin that
+   are not complementary are *aliases* when the runner-up, fitted, reproduces all but
+   ``alias_ratio`` of the top candidate's change to the simulation over the whole window
+   (:func:`alias_measures`, in the units of J; simulations only, no log): the window moves the
+   simulation so nearly alike under either (wind-driven ventilation and discharge coefficient
+   when wind dominates the stack effect, say) that its log cannot tell them apart; the top one
+   is selected and the verdict names the group. Otherwise they are alternatives that one fit
+   cannot tell apart: both are cross-fitted (:func:`cross_fitted`: on the scoring half's two
+   folds, each predicted by a fit to the other; selecting on the held-out half, over the whole
+   window with the two halves as folds), and the one ahead by the margin, with its own CI and
+   the paired difference's CI excluding zero, is supported (``tie_break`` records both);
+   otherwise the two are *ambiguous* (``verdict.ambiguous`` names them) and neither is
+   supported. Whichever way the first effect is chosen, every other candidate that passes the
+   support test is compared with it (``identifiability``), and those within ``alias_ratio``
+   are its aliases (``verdict.aliases``): the verdict names a group, not one effect, when the
+   data cannot.
+3. **More effects.** Greedy forward selection adds effects (each new one fitted with the
+   selected ones, then all refitted by one coordinate sweep) while the selection half's J
    still falls by at least ``min_step_gain`` with a CI excluding zero.
-3. **How far.** Held-out J before and after, per channel and per cell. The verdict names the
+4. (Selecting on the held-out half only.) When the held-out gap does not exceed measurement
+   noise (J_before ≤ ``none_factor`` × J_noise) the top candidate must also pass a
+   family-wise test over the library (:mod:`glaudit.gap.nulltest`): its max-T p under the
+   diagnosis's noise model must be at most ``family_alpha``.
+5. **The held-out judge** (:func:`heldout_judge`). The first selected effect stands when its
+   fit shrinks the held-out J by at least ``min_shrinkage`` with a CI excluding zero, and,
+   when the held-out gap is within noise, when the selection-aware Monte Carlo p under the
+   noise model (the same selection repeated on noise series) is at most ``family_alpha``: one
+   test of one pre-selected effect, so no correction for the library's size is needed beyond
+   what the Monte Carlo repeats. Otherwise nothing is selected, and ``judge`` records what was
+   proposed and why it fell.
+6. **How far.** Held-out J before and after, per channel and per cell. The verdict names the
    first selected effect when what is left of the held-out gap is within measurement noise,
    J_after ≤ ``residual_factor`` × J_noise (J_noise from :mod:`glaudit.gap.noise`), or when
    the selection removes at least ``min_explained`` of the gap above noise,
    ``explained_above_noise`` = (J_before − J_after) / (J_before − J_noise) (J_noise is
    estimated from the hour-to-hour changes of the residual against the default simulation,
-   :func:`glaudit.gap.noise.estimate_noise_sd`; a large gap of which all but a rest somewhat
-   above noise is removed is judged by the share removed); otherwise it is
-   ``unexplained`` (the candidates and the selection still say what each removes), and
-   ``none`` when nothing is supported and the gap is within measurement noise.
+   :func:`glaudit.gap.noise.estimate_noise_sd`); otherwise it is ``unexplained`` (the
+   candidates and the selection still say what each removes), and ``none`` when nothing is
+   supported and the gap is within measurement noise.
 """
 from __future__ import annotations
 
@@ -67,7 +77,8 @@ from glaudit.executor import parallel_map
 from glaudit.gap import cells, nulltest
 from glaudit.gap import effects as E
 from glaudit.gap.fitting import evaluate, fingerprint, fit_task, grid_task
-from glaudit.gap.judging import (Judged, alias_measures, cell_shrinkage, complementary,
+from glaudit.gap.judging import (Judged, alias_half, alias_measures, cell_shrinkage,
+                                 complementary,
                                  cross_fitted, forward_step, heldout_j, identifiability,
                                  is_alias, judge, passes, resolve_tie)
 from glaudit.gap.record import Candidate, Diagnosis, Selected, Verdict
@@ -76,7 +87,7 @@ from glaudit.gap.window import (SolverError, Window, energy_closure, input_probl
                                 input_tracking, prepare)
 
 __all__ = ["Settings", "SolverError", "Diagnosis", "diagnose", "fit_candidates",
-           "first_choice", "forward_selection", "name_verdict"]
+           "first_choice", "forward_selection", "heldout_judge", "name_verdict"]
 
 NO_SUPPORT = ("no candidate passes (CI includes zero or shrinkage small; within noise, the "
               "family-wise max-T p exceeds family_alpha)")
@@ -90,15 +101,22 @@ def fit_candidates(w: Window, effects: list[str], settings: Settings, progress: 
     fits = parallel_map(fit_task, [(w.ctx, w.fp, n, {}, settings) for n in effects],
                         n_jobs=settings.n_jobs, desc="candidate effects", progress=progress)
     family = None
-    if not w.gap_exceeds_noise:
-        grids = parallel_map(grid_task, [(w.ctx, w.fp, n) for n in effects],
-                             n_jobs=settings.n_jobs, desc="family-wise test", progress=progress)
-        family = nulltest.max_t(w.frame, w.sim0, dict(zip(effects, grids)), w.noise,
-                                draws=settings.n_null_draws, seed=settings.seed + 2,
-                                alpha=settings.family_alpha)
+    if settings.select_on == "heldout" and not w.gap_exceeds_noise:
+        family = family_test(w, effects, settings, progress)
     judged = [judge(w, f, settings, family) for f in fits]
-    judged.sort(key=lambda c: (-c.shrinkage if np.isfinite(c.shrinkage) else np.inf, c.effect))
+    judged.sort(key=lambda c: (-c.rank_shrinkage if np.isfinite(c.rank_shrinkage) else np.inf,
+                               c.effect))
     return judged, family
+
+
+def family_test(w: Window, effects: list[str], settings: Settings,
+                progress: bool) -> nulltest.MaxT:
+    """The test of a held-out gap within measurement noise (:mod:`glaudit.gap.nulltest`)."""
+    grids = parallel_map(grid_task, [(w.ctx, w.fp, n) for n in effects],
+                         n_jobs=settings.n_jobs, desc="family-wise test", progress=progress)
+    return nulltest.max_t(w.frame, w.sim0, dict(zip(effects, grids)), w.noise,
+                          draws=settings.n_null_draws, seed=settings.seed + 2,
+                          alpha=settings.family_alpha)
 
 
 # ----------------------------------------------------------------- stage 3: first choice
@@ -123,10 +141,10 @@ def first_choice(w: Window, judged: list[Judged], settings: Settings, progress: 
     runner = judged[1] if len(judged) > 1 else None
     if not passes(top, w.gap_exceeds_noise, settings):
         return Choice({}, w.sim0, None, NO_SUPPORT)
-    if runner is None or not np.isfinite(runner.shrinkage) or \
-            top.shrinkage - runner.shrinkage >= settings.margin:
+    if runner is None or not np.isfinite(runner.rank_shrinkage) or \
+            top.rank_shrinkage - runner.rank_shrinkage >= settings.margin:
         note = "beats the runner-up by the margin"
-        if not w.gap_exceeds_noise:
+        if not w.gap_exceeds_noise and settings.select_on == "heldout":
             note += (" (the gap is within measurement noise by J; the family-wise max-T p over "
                      f"{len(judged)} candidates is at most {settings.family_alpha})")
         return Choice(dict(top.values), top.sim, top, note)
@@ -144,7 +162,8 @@ def _within_margin(w: Window, top: Judged, runner: Judged, settings: Settings,
         return Choice(dict(step[0]["values"]), step[0]["sim"], top,
                       f"within the margin of {runner.effect}, but the two are complementary "
                       "(the pair shrinks the held-out gap further)")
-    pair = (alias_measures(w.frame, top.sim, runner.sim, w.sim0, w.j_noise)
+    pair = (alias_measures(w.frame, top.sim, runner.sim, w.sim0, w.j_noise,
+                           alias_half(settings))
             if runner.sim is not None else None)
     known = {runner.effect: pair} if pair is not None else {}
     tie = {"effects": [top.effect, runner.effect], **(pair or {}),
@@ -178,31 +197,145 @@ def _within_margin(w: Window, top: Judged, runner: Judged, settings: Settings,
 
 # ----------------------------------------------------------------- stage 4: forward selection
 def forward_selection(w: Window, judged: list[Judged], choice: Choice, settings: Settings,
-                      progress: bool) -> tuple[dict, dict]:
+                      progress: bool) -> tuple[dict, dict, list]:
     """Greedy forward selection on top of the first choice: each step adds the best of the
-    ``pool`` best remaining candidates while the held-out J still falls by ``min_step_gain``
-    of J_before with a CI excluding zero, up to ``max_effects``, stopping once what is left
-    is within noise. Returns the selection and its simulation."""
+    ``pool`` best remaining candidates while the J of the selection half still falls by
+    ``min_step_gain`` of its J_before with a CI excluding zero, up to ``max_effects``,
+    stopping once what is left is within noise. Returns the selection, its simulation and
+    every step's (effects, simulation), the first choice first."""
     selected, sim = choice.selected, choice.sim
     if not selected:
-        return selected, sim
-    sse = cells.block_sse(w.frame, sim, w.frame.heldout)
+        return selected, sim, []
+    steps = [(tuple(selected), sim)]
+    rows = w.frame.rows(w.selection.name)
+    sse = cells.block_sse(w.frame, sim, rows)
     while len(selected) < settings.max_effects:
         if heldout_j(sse) <= settings.none_factor * w.j_noise:
             break  # what is left is within measurement noise
         pool = [c.effect for c in judged if c.effect not in selected
-                and np.isfinite(c.shrinkage) and c.shrinkage > 0][:settings.pool]
+                and np.isfinite(c.rank_shrinkage) and c.rank_shrinkage > 0][:settings.pool]
         if not pool:
             break
         step = forward_step(w, selected, pool, sse, settings, progress)
         if step is None:
             break
         selected, sim = dict(step[0]["values"]), step[0]["sim"]
-        sse = cells.block_sse(w.frame, sim, w.frame.heldout)
-    return selected, sim
+        steps.append((tuple(selected), sim))
+        sse = cells.block_sse(w.frame, sim, rows)
+    return selected, sim, steps
 
 
-# ----------------------------------------------------------------- stage 5: verdict
+# ----------------------------------------------------------------- stage 5: held-out judge
+@dataclass
+class Judgement:
+    """What the held-out half says of the selection made on the scoring half: ``record`` (for
+    ``diagnosis.json``), the selection and simulation that stand (empty and the default when
+    no member of the first effect's group is confirmed), and the first effect standing."""
+
+    record: dict
+    selected: dict
+    sim: dict
+    lead: Judged | None
+    family: nulltest.MaxT | None = None   # the Monte Carlo test, when it was run
+
+
+def _step_rows(w: Window, steps: list, settings: Settings) -> list[dict]:
+    """Each forward step's held-out shrinkage over the step before, with its CI."""
+    fr, rows = w.frame, []
+    prev = cells.block_sse(fr, w.sim0, fr.heldout)
+    for effects, step_sim in steps:
+        after = cells.block_sse(fr, step_sim, fr.heldout)
+        point, lo, hi = cells.shrinkage_ci(prev, after, w.weights, w.heldout_blocks,
+                                           settings.level)
+        rows.append({"effects": list(effects), "heldout_shrinkage": point, "ci_low": lo,
+                     "ci_high": hi})
+        prev = after
+    return rows
+
+
+def _member_tests(w: Window, members: list[Judged], settings: Settings) -> list[dict]:
+    """Each member of the first effect's group (itself and its aliases on the scoring half)
+    tested on the held-out half: shrinkage at least ``min_shrinkage`` with a CI excluding
+    zero, the CI widened to ``1 − (1 − level) / k`` for a group of k (Bonferroni)."""
+    level = 1.0 - (1.0 - settings.level) / len(members)
+    out = []
+    for m in members:
+        if m.sim is None:
+            continue
+        point, lo, hi = cells.shrinkage_ci(w.base_sse,
+                                           cells.block_sse(w.frame, m.sim, w.frame.heldout),
+                                           w.weights, w.heldout_blocks, level)
+        out.append({"effect": m.effect, "heldout_shrinkage": point, "ci_low": lo,
+                    "ci_high": hi, "level": level,
+                    "passes": bool(np.isfinite(lo) and lo > 0
+                                   and point >= settings.min_shrinkage)})
+    return out
+
+
+def heldout_judge(w: Window, choice: Choice, judged: list[Judged], proposal: tuple,
+                  aliases: list[str], settings: Settings, progress: bool) -> Judgement:
+    """The held-out half judges what the scoring half proposed (``proposal``: the selection,
+    its simulation and steps of :func:`forward_selection`). The first effect's group is the
+    first effect and its aliases on the scoring half (the candidates that half cannot tell
+    from it, ``aliases``): the group stands when a member's fit, made on the scoring half,
+    shrinks the held-out J by at least ``min_shrinkage`` with a CI excluding zero (Bonferroni
+    over the group, :func:`_member_tests`); when the held-out gap is within measurement noise,
+    the selection-aware Monte Carlo p under the noise model (:mod:`glaudit.gap.nulltest`,
+    ``p_selected``, times the group's size) must also be at most ``family_alpha``. The member
+    that shrinks the held-out J most names the group; if it is not the first effect, the
+    forward selection is redone from it on the scoring half. If no member stands, nothing is
+    selected (the proposal and its held-out figures are recorded). Each further step's
+    held-out shrinkage, with its CI, is reported (the selection is judged as a whole by the
+    verdict's J_after). Selecting on the held-out half (``select_on`` ``heldout``), the half
+    that judges is the one that selected, and the record says so."""
+    selected, sim, steps = proposal
+    base = {"selected_on": settings.select_on, "judged_on": "heldout",
+            "proposed": list(selected)}
+    if not selected:
+        return Judgement({**base, "confirmed": None, "note": "nothing proposed"}, {}, w.sim0,
+                         None)
+    if settings.select_on == "heldout":
+        return Judgement({**base, "confirmed": True,
+                          "note": "ranked, selected and judged on the held-out half: its "
+                                  "shrinkage is optimistic"}, selected, sim, choice.lead)
+    members = [choice.lead] + [c for c in judged if c.effect in aliases]
+    tests = _member_tests(w, members, settings)
+    passing = [t for t in tests if t["passes"]]
+    best = max(passing, key=lambda t: t["heldout_shrinkage"]) if passing else None
+    lead = next(m for m in members if best is not None and m.effect == best["effect"]) \
+        if best is not None else None
+    test = ("held-out block bootstrap of each member of the first effect's group (CI above "
+            f"zero at level {tests[0]['level'] if tests else settings.level:.4g}, at least "
+            "min_shrinkage)")
+    p, family = None, None
+    if lead is not None and not w.gap_exceeds_noise:
+        family = family_test(w, list(settings.effects), settings, progress)
+        p = min(1.0, family.p_selected[lead.effect] * len(members))
+        test += (" and, the held-out gap being within noise, the selection-aware Monte Carlo p "
+                 f"under the noise model (times the group's size) at most "
+                 f"{settings.family_alpha}")
+        if p > settings.family_alpha:
+            lead = None
+    if lead is not None and lead is not choice.lead:
+        selected, sim, steps = forward_selection(
+            w, judged, Choice(dict(lead.values), lead.sim, lead, choice.support), settings,
+            progress)
+    record = {**base, "lead": choice.lead.effect, "group": [m.effect for m in members],
+              "members": tests, "test": test, "p_selected": p,
+              "named": None if lead is None else lead.effect,
+              "steps": _step_rows(w, steps, settings) if lead is not None else [],
+              "confirmed": lead is not None,
+              "note": ("the held-out half does not confirm the first effect or its group: "
+                       "nothing is selected" if lead is None else
+                       "the held-out half confirms the first effect" if lead is choice.lead else
+                       f"the held-out half confirms the group through {lead.effect}, which "
+                       "names it (chosen among the group on the held-out half, Bonferroni)")}
+    if lead is None:
+        return Judgement(record, {}, w.sim0, None, family)
+    return Judgement(record, selected, sim, lead, family)
+
+
+# ----------------------------------------------------------------- stage 6: verdict
 def name_verdict(selected: dict, gap_ok: bool, j_after: float, j_noise: float,
                  explained: float, settings: Settings, at_bound: frozenset = frozenset(),
                  input_problems: tuple = ()) -> str:
@@ -285,15 +418,20 @@ def candidate_rows(w: Window, judged: list[Judged], family, settings: Settings
                              c.supported, c.family_p,
                              None if family is None else family.shrinkage[c.effect],
                              c.evaluations, c.failures, best_cells,
-                             e.at_bound(c.values.get(c.effect))))
+                             e.at_bound(c.values.get(c.effect)),
+                             w.selection.name, c.rank_shrinkage, c.rank_ci_low,
+                             c.ci_high if c.sel_ci_high is None else c.sel_ci_high))
     return out
 
 
 def _noise_record(w: Window, family, settings: Settings) -> dict:
     return {"sd": w.noise, "J_noise": w.j_noise, "gap_exceeds_noise": w.gap_exceeds_noise,
             "family_test": None if family is None else {
-                "method": "max-T over the candidates under the AR(1) noise model "
-                          "(glaudit.gap.nulltest)",
+                "method": ("max-T over the candidates under the AR(1) noise model "
+                           "(glaudit.gap.nulltest)" if settings.select_on == "heldout" else
+                           "selection-aware Monte Carlo under the AR(1) noise model "
+                           "(glaudit.gap.nulltest, p_selected in judge; the max-T p of each "
+                           "candidate in candidates)"),
                 "alpha": settings.family_alpha, "draws": family.draws, "phi": family.phi,
                 "critical_shrinkage": family.critical}}
 
@@ -312,7 +450,10 @@ def _settings_record(settings: Settings) -> dict:
     return {**asdict(settings), "effects": list(settings.effects),
             "noise_model": "AR(1), see glaudit.gap.noise",
             "objective": f"{physics.J_FORMULA}, hourly",
-            "halves": "scoring: hours before split_time; held out: the rest"}
+            "halves": "scoring: hours before split_time; held out: the rest",
+            "selection": ("candidates ranked and selected on the scoring half; the held-out "
+                          "half only judges" if settings.select_on == "scoring" else
+                          "candidates ranked, selected and judged on the held-out half")}
 
 
 def inputs_record(w: Window) -> dict:
@@ -364,12 +505,28 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                                seed=settings.seed, level=settings.level)
     judged, family = fit_candidates(w, chosen, settings, progress)
     choice = first_choice(w, judged, settings, progress)
-    selected, sim = forward_selection(w, judged, choice, settings, progress)
-    for c in judged:
-        c.supported = c.effect in selected
-    identified = (identifiability(w, choice.lead, judged, set(selected), settings,
+    proposal = forward_selection(w, judged, choice, settings, progress)
+    identified = (identifiability(w, choice.lead, judged, set(proposal[0]), settings,
                                   choice.known if choice.lead is judged[0] else None)
                   if choice.lead is not None else [])
+    judgement = heldout_judge(w, choice, judged, proposal,
+                              [a["effect"] for a in identified if a["alias"]], settings,
+                              progress)
+    selected, sim, lead = judgement.selected, judgement.sim, judgement.lead
+    if lead is None:
+        identified = []
+    elif lead is not choice.lead:
+        identified = identifiability(w, lead, judged, set(selected), settings)
+    if judgement.family is not None:
+        family = judgement.family
+        for c in judged:
+            c.family_p = family.p[c.effect]
+    for c in judged:
+        c.supported = c.effect in selected
+    support = choice.support
+    if proposal[0] and not selected:
+        support = (f"proposed by the scoring half ({support}), not confirmed by the held-out "
+                   "half (judge.confirmed false)")
     j_after = cells.objective(fr, sim, "heldout")["J"]
     channels = cells.decomposition(fr, w.sim0, fr.rows("all")).to_dict("records")
     tracking = input_tracking(ctx, w.base)
@@ -385,7 +542,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         candidates=candidate_rows(w, judged, family, settings),
         selected=[Selected(k, v, E.get(k).units, E.get(k).at_bound(v))
                   for k, v in selected.items()],
-        support=choice.support, tie_break=choice.tie,
+        support=support, tie_break=choice.tie,
         verdict=verdict(w, gap_map, selected, j_after, identified, choice.ambiguous, settings,
                         channels, tracking),
         identifiability=identified,
@@ -393,4 +550,5 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         shrinkage=_shrinkage_record(w, sim, settings),
         settings=_settings_record(settings),
         solver_failures=int(sum(c.failures for c in judged)),
+        judge=judgement.record,
         **provenance.record())

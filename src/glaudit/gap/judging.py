@@ -1,7 +1,8 @@
-"""How the diagnosis judges fitted candidates on the held-out half: shrinkage of J with its
-block-bootstrap CI, the support test, forward steps, the cross-fitted tie break, and how far
-two candidates' predictions lie apart (aliases). See :mod:`glaudit.gap.diagnose` for the
-procedure these pieces make up."""
+"""How the diagnosis weighs fitted candidates: shrinkage of J with its block-bootstrap CI on
+the selection half (``Settings.select_on``: the scoring half, or the held-out one) and on the
+held-out half, the support test, forward steps, the cross-fitted tie break, how far two
+candidates' predictions lie apart (aliases), and the held-out judge of a selection made on
+the scoring half. See :mod:`glaudit.gap.diagnose` for the procedure these pieces make up."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -18,7 +19,7 @@ from glaudit.gap.window import Window
 
 @dataclass
 class Judged:
-    """One candidate's fit, judged on the held-out half."""
+    """One candidate's fit, weighed on the selection half and on the held-out half."""
 
     effect: str
     values: dict                   # effect -> magnitude (effect units), the fitted set
@@ -32,6 +33,18 @@ class Judged:
     failures: int
     supported: bool = False
     family_p: float | None = None  # family-wise max-T p (only when the gap is within noise)
+    sel_shrinkage: float | None = None  # the same on the selection half (None: the held-out)
+    sel_ci_low: float | None = None
+    sel_ci_high: float | None = None
+
+    @property
+    def rank_shrinkage(self) -> float:
+        """The shrinkage candidates are ranked and selected by (selection half)."""
+        return self.shrinkage if self.sel_shrinkage is None else self.sel_shrinkage
+
+    @property
+    def rank_ci_low(self) -> float:
+        return self.ci_low if self.sel_ci_low is None else self.sel_ci_low
 
 
 def _diff(a: dict, b: dict) -> dict:
@@ -98,16 +111,27 @@ def judge(w: Window, fit: dict, settings: Settings,
     after = cells.block_sse(fr, sim, fr.heldout)
     point, lo, hi = cells.shrinkage_ci(w.base_sse, after, w.weights, w.heldout_blocks,
                                        settings.level)
+    sel = (None, None, None)
+    if w.sel is not None:
+        v = w.sel
+        sel = cells.shrinkage_ci(v.base_sse, cells.block_sse(fr, sim, fr.rows(v.name)),
+                                 v.weights, v.blocks, settings.level)
     return Judged(fit["effect"], fit["values"], sim, cells.objective(fr, sim, "heldout")["J"],
                   point, lo, hi, similarity(fr, sim, w.sim0), fit["evaluations"],
-                  fit["failures"], family_p=family_p)
+                  fit["failures"], family_p=family_p, sel_shrinkage=sel[0],
+                  sel_ci_low=sel[1], sel_ci_high=sel[2])
 
 
 def passes(c: Judged, gap_exceeds_noise: bool, settings: Settings) -> bool:
-    """The support test of one candidate: a held-out shrinkage CI above zero and at least
-    ``min_shrinkage``; within noise also a family-wise max-T p of at most ``family_alpha``."""
-    if not (np.isfinite(c.ci_low) and c.ci_low > 0 and c.shrinkage >= settings.min_shrinkage):
+    """The support test of one candidate on the selection half: a shrinkage CI above zero and
+    at least ``min_shrinkage``. Selecting on the held-out half (``select_on`` ``heldout``),
+    within noise also a family-wise max-T p of at most ``family_alpha``; selecting on the
+    scoring half, the held-out judge (:func:`heldout_judge`) tests what was selected."""
+    lo, point = c.rank_ci_low, c.rank_shrinkage
+    if not (lo is not None and np.isfinite(lo) and lo > 0 and point >= settings.min_shrinkage):
         return False
+    if settings.select_on == "scoring":
+        return True
     return bool(gap_exceeds_noise
                 or (c.family_p is not None and c.family_p <= settings.family_alpha))
 
@@ -120,23 +144,25 @@ def heldout_j(sse: tuple) -> float:
 def forward_step(w: Window, selected: dict, pool: list[str], current_sse: tuple,
                  settings: Settings, progress: bool):
     """Try each of ``pool`` on top of ``selected``; the best one, as (fit, shrinkage, ci_low,
-    ci_high), if its further held-out shrinkage has a CI excluding zero and removes at least
-    ``min_step_gain`` of J_before; else None."""
+    ci_high), if its further shrinkage on the selection half (``current_sse``: that half's
+    per-block (sse, count) so far) has a CI excluding zero and removes at least
+    ``min_step_gain`` of that half's J_before; else None."""
     fits = parallel_map(fit_task, [(w.ctx, w.fp, n, selected, settings) for n in pool],
                         n_jobs=settings.n_jobs, desc=f"step {len(selected) + 1}",
                         progress=progress)
+    v = w.selection
     best = None
     for f in fits:
         if not f["ok"]:
             continue
-        after = cells.block_sse(w.frame, f["sim"], w.frame.heldout)
-        point, lo, hi = cells.shrinkage_ci(current_sse, after, w.weights, w.heldout_blocks,
+        after = cells.block_sse(w.frame, f["sim"], w.frame.rows(v.name))
+        point, lo, hi = cells.shrinkage_ci(current_sse, after, v.weights, v.blocks,
                                            settings.level)
         if best is None or point > best[1]:
             best = (f, point, lo, hi)
     if best is None:
         return None
-    gain = best[1] * heldout_j(current_sse) / w.j_before  # the step's share of J_before
+    gain = best[1] * heldout_j(current_sse) / v.j_before  # the step's share of J_before
     if best[2] > 0 and gain >= settings.min_step_gain:
         return best
     return None
@@ -144,37 +170,63 @@ def forward_step(w: Window, selected: dict, pool: list[str], current_sse: tuple,
 
 def complementary(w: Window, top: Judged, runner: Judged, settings: Settings, progress: bool):
     """The forward step that adds ``runner`` to ``top`` (the two within the margin), judged
-    against ``top`` alone: the pair is complementary only if it shrinks the held-out gap
-    further than the top candidate does. Returns the step or None."""
-    top_sse = cells.block_sse(w.frame, top.sim, w.frame.heldout)
+    against ``top`` alone: the pair is complementary only if it shrinks the gap of the
+    selection half further than the top candidate does. Returns the step or None."""
+    top_sse = cells.block_sse(w.frame, top.sim, w.frame.rows(w.selection.name))
     return forward_step(w, dict(top.values), [runner.effect], top_sse, settings, progress)
 
 
-def cross_fitted(w: Window, cands: list, settings: Settings, progress: bool = False) -> dict:
-    """Shrinkage of J over the *whole* window with each half predicted by a magnitude fitted on
-    the other: each candidate's scoring-half fit judged on the held-out hours, and its refit on
-    the held-out half judged on the scoring hours (two-fold cross-fitting). Used only to break a
-    tie on the held-out half, with twice its evidence. Returns ``shrinkage``, ``ci_low`` and
-    ``ci_high`` per candidate, and ``diff`` = (point, ci_low, ci_high) of the paired difference
-    shrinkage[0] − shrinkage[1]; every CI from one block bootstrap over the window's blocks
-    (the same resamples for both candidates, so that the difference is paired)."""
+def _crossfit_folds(w: Window, cands: list, settings: Settings, progress: bool):
+    """Per candidate the two (simulation, rows it predicts) of the cross-fit, or None, and the
+    rows the shrinkage is taken over. Selecting on the held-out half: the scoring-half fit
+    predicts the held-out hours and a refit on the held-out half the scoring hours (the whole
+    window). Selecting on the scoring half: a fit on its earlier blocks predicts its later ones
+    and the reverse (the scoring half only; the held-out half is not looked at)."""
     fr = w.frame
+    if settings.select_on == "scoring":
+        folds = ("scoring_early", "scoring_late")
+        fits = parallel_map(fit_task, [(w.ctx, w.fp, c.effect, {}, settings, f)
+                                       for c in cands for f in folds],
+                            n_jobs=settings.n_jobs, desc="tie: scoring folds",
+                            progress=progress)
+        out = []
+        for i, _ in enumerate(cands):
+            early, late = fits[2 * i], fits[2 * i + 1]
+            out.append(None if not (early["ok"] and late["ok"]) else
+                       [(early["sim"], fr.rows("scoring_late")),
+                        (late["sim"], fr.rows("scoring_early"))])
+        return out, fr.rows("scoring")
     fits = parallel_map(fit_task, [(w.ctx, w.fp, c.effect, {}, settings, "heldout")
                                    for c in cands],
                         n_jobs=settings.n_jobs, desc="tie: reverse fold", progress=progress)
-    blocks = np.unique(fr.block)
+    return ([None if not f["ok"] or c.sim is None else
+             [(c.sim, fr.heldout), (f["sim"], fr.scoring)] for c, f in zip(cands, fits)],
+            fr.rows("all"))
+
+
+def cross_fitted(w: Window, cands: list, settings: Settings, progress: bool = False) -> dict:
+    """Shrinkage of J with each part predicted by a magnitude fitted on the other (two-fold
+    cross-fitting, :func:`_crossfit_folds`): over the whole window when selecting on the
+    held-out half, over the scoring half's two folds when selecting on the scoring half. Used
+    only to break a tie on the selection half, with more evidence than one fit gives. Returns
+    ``shrinkage``, ``ci_low`` and ``ci_high`` per candidate, and ``diff`` = (point, ci_low,
+    ci_high) of the paired difference shrinkage[0] − shrinkage[1]; every CI from one block
+    bootstrap over the blocks of those rows (the same resamples for both candidates, so that
+    the difference is paired)."""
+    fr = w.frame
+    folds, over = _crossfit_folds(w, cands, settings, progress)
+    blocks = np.unique(fr.block[over])
     weights = cells.bootstrap_weights(len(blocks), settings.n_boot, settings.seed + 3)
-    base = cells.block_sse(fr, w.sim0, fr.rows("all"))
+    base = cells.block_sse(fr, w.sim0, over)
     out = {"shrinkage": [], "ci_low": [], "ci_high": []}
     boots = []
-    for c, f in zip(cands, fits):
-        if not f["ok"] or c.sim is None:
+    for parts in folds:
+        if parts is None:
             for k in out:
                 out[k].append(np.nan)
             boots.append(None)
             continue
-        sa, na = cells.block_sse(fr, c.sim, fr.heldout)      # scoring-half fit, held-out hours
-        sb, nb = cells.block_sse(fr, f["sim"], fr.scoring)   # held-out-half fit, scoring hours
+        (sa, na), (sb, nb) = (cells.block_sse(fr, sim, rows) for sim, rows in parts)
         s, boot = cells.shrinkage_boot(base, (sa + sb, na + nb), weights, blocks)
         lo, hi = cells.quantile_ci(boot, settings.level)
         out["shrinkage"].append(s)
@@ -194,8 +246,8 @@ def resolve_tie(top: Judged, runner: Judged, crossfit: dict, gap_exceeds_noise: 
                 settings: Settings) -> Judged | None:
     """The candidate of a tie that the cross-fitted evidence (:func:`cross_fitted`) supports,
     or None: ahead of the other by ``margin`` with the paired difference's CI excluding zero,
-    at least ``min_shrinkage`` with its own CI excluding zero, and passing the held-out
-    support test itself."""
+    at least ``min_shrinkage`` with its own CI excluding zero, and passing the support test
+    (:func:`passes`, on the selection half) itself."""
     d, d_lo, d_hi = crossfit["diff"]
     if not np.isfinite(d):
         return None
@@ -209,22 +261,29 @@ def resolve_tie(top: Judged, runner: Judged, crossfit: dict, gap_exceeds_noise: 
     return None
 
 
-def prediction_distance(fr: cells.Frame, sim_a: dict, sim_b: dict) -> float:
+def alias_half(settings: Settings) -> str:
+    """The hours over which two candidates' predictions are compared for aliases: the scoring
+    half when selecting there (what that half cannot tell apart), else the whole window."""
+    return "scoring" if settings.select_on == "scoring" else "all"
+
+
+def prediction_distance(fr: cells.Frame, sim_a: dict, sim_b: dict, half: str = "all") -> float:
     """How far apart two simulations lie, in the units of J: Σ_c RMSE_c(a − b) / scale_c over
-    the valid hours of the whole window (0 = the same prediction; a channel with no hour in
-    common counts 0)."""
-    sse, cnt = cells.block_sse(fr, sim_a, fr.rows("all"), reference=sim_b)
+    the valid hours of ``half`` (default the whole window; 0 = the same prediction; a channel
+    with no hour in common counts 0)."""
+    sse, cnt = cells.block_sse(fr, sim_a, fr.rows(half), reference=sim_b)
     s, n = sse.sum(axis=0), cnt.sum(axis=0)
     return float(cells.j_from_sse(np.where(n > 0, s, 0.0), np.where(n > 0, n, 1.0)))
 
 
-def alias_measures(fr: cells.Frame, sim_a: dict, sim_b: dict, sim0: dict, j_noise: float) -> dict:
-    """How far two candidates' fitted predictions lie apart: in J (``distance_J``), over the
-    measurement-noise J (``distance_over_noise``) and as a share of the size of the first one's
-    change to the default simulation (``relative_distance``: 0 = the second reproduces the
-    first's change exactly, 1 = it reproduces none of it)."""
-    d = prediction_distance(fr, sim_a, sim_b)
-    size = prediction_distance(fr, sim_a, sim0)
+def alias_measures(fr: cells.Frame, sim_a: dict, sim_b: dict, sim0: dict, j_noise: float,
+                   half: str = "all") -> dict:
+    """How far two candidates' fitted predictions lie apart over ``half``: in J
+    (``distance_J``), over the measurement-noise J (``distance_over_noise``) and as a share of
+    the size of the first one's change to the default simulation (``relative_distance``: 0 =
+    the second reproduces the first's change exactly, 1 = it reproduces none of it)."""
+    d = prediction_distance(fr, sim_a, sim_b, half)
+    size = prediction_distance(fr, sim_a, sim0, half)
     return {"distance_J": d, "distance_over_noise": d / j_noise if j_noise > 0 else np.inf,
             "relative_distance": d / size if size > 0 else np.inf}
 
@@ -250,7 +309,9 @@ def identifiability(w: Window, lead: Judged, judged: list, exclude: set, setting
         if c.effect == lead.effect or c.effect in exclude or c.sim is None \
                 or not passes(c, w.gap_exceeds_noise, settings):
             continue
-        m = known.get(c.effect) or alias_measures(w.frame, lead.sim, c.sim, w.sim0, w.j_noise)
+        m = known.get(c.effect) or alias_measures(w.frame, lead.sim, c.sim, w.sim0, w.j_noise,
+                                                  alias_half(settings))
         out.append({"effect": c.effect, "magnitude": c.values.get(c.effect),
-                    "heldout_shrinkage": c.shrinkage, **m, "alias": is_alias(m, settings)})
+                    "heldout_shrinkage": c.shrinkage, "selection_shrinkage": c.rank_shrinkage,
+                    **m, "alias": is_alias(m, settings)})
     return out

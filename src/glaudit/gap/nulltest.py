@@ -14,7 +14,11 @@ of ``draws`` noise series drawn under the null, every candidate is fitted on the
 by picking the grid magnitude of least scoring J, and its held-out shrinkage
 1 − J_after / J_before is computed; T = the largest shrinkage over the candidates. A
 candidate's family-wise p is the share of draws whose T reaches the log's shrinkage for that
-candidate (single-step max-T, with the +1 of a Monte Carlo p). Under the null this holds the
+candidate (single-step max-T, with the +1 of a Monte Carlo p). When the diagnosis ranks and
+selects on the scoring half (``Settings.select_on``), the held-out half tests only the one
+candidate it chose, and the test follows that procedure instead (``p_selected``): in each draw
+the candidate of least scoring J is the one chosen, and its held-out shrinkage is T. Under the
+null either holds the
 chance that any candidate gets p ≤ α to α, up to Monte Carlo error, with any number of
 held-out blocks: the draws carry the noise's autocorrelation, which a bootstrap of six 6-hour
 blocks cannot (the Bonferroni-bootstrap bound this replaced gave a null twin, development_4
@@ -81,6 +85,7 @@ class MaxT:
     critical: float
     draws: int
     phi: float
+    p_selected: dict | None = None  # per candidate: p when it is the one the scoring half chose
 
 
 def _j(parts: list) -> np.ndarray:
@@ -145,5 +150,13 @@ def max_t(fr: cells.Frame, sim0: dict, grids: dict, sd: dict, *, draws: int, see
     top = s_null.max(axis=1)
     p = {name: float((1 + np.count_nonzero(top >= s_log[k])) / (draws + 1))
          for k, name in enumerate(names)}
+    # the selection-aware statistic: the held-out shrinkage of the candidate whose grid fit
+    # has the least scoring J in that draw (what selecting on the scoring half would pick)
+    j_fit = np.column_stack([js[:, np.flatnonzero(owner == k)].min(axis=1)
+                             for k in range(len(names))])
+    chosen = s_null[np.arange(draws), np.argmin(j_fit, axis=1)]
+    p_sel = {name: float((1 + np.count_nonzero(chosen >= s_log[k])) / (draws + 1))
+             for k, name in enumerate(names)}
     return MaxT(shrinkage={name: float(s_log[k]) for k, name in enumerate(names)}, p=p,
-                critical=float(np.quantile(top, 1.0 - alpha)), draws=draws, phi=phi)
+                critical=float(np.quantile(top, 1.0 - alpha)), draws=draws, phi=phi,
+                p_selected=p_sel)

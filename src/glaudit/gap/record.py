@@ -48,6 +48,10 @@ class Candidate:
     solver_failures: int
     best_cells: list               # its three best (channel, regime) cells
     at_bound: str | None           # "low" / "high": fitted at that end of its prior range
+    ranked_on: str = "heldout"     # the half it was ranked and selected on (Settings.select_on)
+    selection_shrinkage: float | None = None  # its shrinkage there (in-sample on "scoring")
+    selection_ci_low: float | None = None
+    selection_ci_high: float | None = None
 
 
 @dataclass
@@ -83,6 +87,7 @@ class Diagnosis:
     solver_failures: int
     commit: str
     versions: dict
+    judge: dict | None = None       # the held-out half's judgement of the selection
     discovered: dict | None = None  # glaudit.gap.discover: a term outside the library, or why not
 
     def to_json(self) -> dict:

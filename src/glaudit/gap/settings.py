@@ -5,6 +5,14 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from glaudit.errors import ConfigError
+
+#: Where the diagnosis ranks and selects its candidates. ``scoring``: on the half it fits on,
+#: so that the held-out half only judges what was selected (:mod:`glaudit.gap.diagnose`);
+#: ``heldout``: ranked, selected and judged on the held-out half (the engine before issue 34,
+#: kept to compare the two on the benchmark's twins).
+SELECT_ON = ("scoring", "heldout")
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -28,7 +36,13 @@ class Settings:
     max_effects: int = 3
     pool: int = 4                 # candidates tried at each forward step
     min_half_hours: int = 12      # valid hourly rows per half and channel
+    select_on: str = "scoring"    # where candidates are ranked and selected: "scoring" (the
+    #                               held-out half only judges) or "heldout" (engine <= 2026-12)
     n_jobs: int | None = None     # how, not what: left out of :meth:`identity`
+
+    def __post_init__(self):
+        if self.select_on not in SELECT_ON:
+            raise ConfigError(f"select_on must be one of {SELECT_ON}, not {self.select_on!r}")
 
     def identity(self) -> dict:
         """The settings a result depends on (all but ``n_jobs``, which changes only how fast it

@@ -22,6 +22,19 @@ class SolverError(GlauditError):
 
 
 @dataclass
+class HalfView:
+    """The half on which candidates are ranked and selected (``Settings.select_on``): its name
+    (:data:`glaudit.gap.cells.HALVES`), bootstrap blocks and weights, and the default
+    simulation's per-block (sse, count) and J there."""
+
+    name: str
+    blocks: np.ndarray
+    weights: np.ndarray
+    base_sse: tuple
+    j_before: float
+
+
+@dataclass
 class Window:
     """A context prepared for diagnosis (see :func:`prepare`)."""
 
@@ -37,6 +50,16 @@ class Window:
     base_sse: tuple                 # held-out per-block (sse, count) of the default simulation
     j_before: float                 # held-out J of the default simulation
     gap_exceeds_noise: bool         # j_before > none_factor × j_noise
+    sel: HalfView | None = None     # the selection half, when it is not the held-out one
+
+    @property
+    def selection(self) -> HalfView:
+        """Where candidates are ranked and selected: the scoring half (``select_on``
+        ``scoring``) or the held-out one."""
+        if self.sel is not None:
+            return self.sel
+        return HalfView("heldout", self.heldout_blocks, self.weights, self.base_sse,
+                        self.j_before)
 
 
 def check_splittable(ctx: Context, fr: cells.Frame, settings: Settings, source=None) -> None:
@@ -71,9 +94,16 @@ def prepare(ctx: Context, settings: Settings, source=None) -> Window:
     blocks = np.unique(fr.block[fr.heldout])
     weights = cells.bootstrap_weights(len(blocks), settings.n_boot, settings.seed + 1)
     j_before = cells.objective(fr, sim0, "heldout")["J"]
+    sel = None
+    if settings.select_on == "scoring":
+        sblocks = np.unique(fr.block[fr.scoring])
+        sel = HalfView("scoring", sblocks,
+                       cells.bootstrap_weights(len(sblocks), settings.n_boot, settings.seed + 4),
+                       cells.block_sse(fr, sim0, fr.scoring),
+                       cells.objective(fr, sim0, "scoring")["J"])
     return Window(ctx, fr, fp, base, sim0, noise, j_noise, blocks, weights,
                   cells.block_sse(fr, sim0, fr.heldout), j_before,
-                  bool(j_before > settings.none_factor * j_noise))
+                  bool(j_before > settings.none_factor * j_noise), sel)
 
 
 def input_tracking(ctx: Context, res: replay.ReplayResult) -> list[dict]:
