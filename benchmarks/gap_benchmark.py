@@ -6,7 +6,7 @@ magnitude and predicts the shrinkage that the true effect at its true magnitude 
 oracle), and how it behaves on null twins and on twins whose effect lies outside the library.
 
 Splits (each fixed before it was run; :data:`SPLITS` holds them): **tuning** (the thresholds
-of ``glaudit.gap.diagnose.Settings`` were set there), **development** … **development_8**
+of ``glaudit.gap.diagnose.Settings`` were set there), **development** … **development_9**
 (each was the reported split once; having been seen, each is development data) and
 **reported**, declared with the current engine before any of its cases ran. How each split
 came to be, what it showed and what it changed is the benchmark's history page,
@@ -94,8 +94,13 @@ SPLITS = {
                            (0.4, 0.8), REPORTED_PAIRS, 25001, "reported"),
     "development_8": Split(("agc2/Reference/d120/impute", "agc3-exp1/Koala/d034/impute"),
                            (0.4, 0.8), REPORTED_PAIRS, 29001, "reported"),
-    "reported": Split(("agc2/Reference/d050/impute", "agc4/Trigger/d020/impute"),
-                      (0.4, 0.8), REPORTED_PAIRS, 33001, "reported"),
+    "development_9": Split(("agc2/Reference/d050/impute", "agc4/Trigger/d020/impute"),
+                           (0.4, 0.8), REPORTED_PAIRS, 33001, "reported"),
+    # declared with the engine that ranks and selects on the scoring half (issue 34), before
+    # any of its cases ran: windows whose weather no other split uses, heating and CO2 dosing
+    # logged throughout
+    "reported": Split(("agc2/Reference/d065/impute", "agc4/Trigger/d030/impute"),
+                      (0.4, 0.8), REPORTED_PAIRS, 37001, "reported"),
 }
 #: The artifact id and file stem of each split's tables and figure.
 ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
@@ -107,7 +112,8 @@ ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
              "development_5": ("gap:benchmark_development_5", "gap_benchmark_development_5"),
              "development_6": ("gap:benchmark_development_6", "gap_benchmark_development_6"),
              "development_7": ("gap:benchmark_development_7", "gap_benchmark_development_7"),
-             "development_8": ("gap:benchmark_development_8", "gap_benchmark_development_8")}
+             "development_8": ("gap:benchmark_development_8", "gap_benchmark_development_8"),
+             "development_9": ("gap:benchmark_development_9", "gap_benchmark_development_9")}
 OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
     "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
                 1.5, 2.0),
@@ -433,6 +439,8 @@ REPORTED_AT = (
     ("development_7", "c2aa3bf", "tables/gap_benchmark_summary.csv", "first report"),
     ("development_8", "f8a6757", "tables/gap_benchmark_summary.csv",
      "first report (as the reported split, run at 6b929e6)"),
+    ("development_9", "42048e2", "tables/gap_benchmark_summary.csv",
+     "first report (as the reported split, run at 2ac4512)"),
 )
 
 
