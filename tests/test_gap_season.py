@@ -124,3 +124,18 @@ def _diagnosis(cid: str, selected: dict | None = None, j_before: float = 1.0) ->
                      [Selected(k, v, "-", None) for k, v in (selected or {}).items()], "", None,
                      Verdict("none", {}, 0.0, 0.0, [], [], [], []), [],
                      {"before": j_before, "after": j_before}, {}, {}, 0, "commit", {})
+
+
+def test_the_transfer_summary_gives_each_facility_and_the_season_a_median_with_its_ci():
+    xfer = pd.DataFrame({"facility": ["a"] * 4 + ["b"] * 2, "effects": ["x"] * 4 + ["y"] * 2,
+                         "context": list("123456"),
+                         "shrinkage": [0.1, 0.2, 0.3, -0.1, 0.5, 0.4],
+                         "own_shrinkage": [0.3] * 6})
+    out = S.transfer_summary(xfer).set_index("facility")
+    assert list(out.index) == ["a", "b", "season"]
+    assert out.loc["a", "transfer_shrinkage_median"] == pytest.approx(0.15)
+    assert out.loc["a", "ci_low"] <= 0.15 <= out.loc["a", "ci_high"]
+    assert np.isnan(out.loc["b", "ci_low"])            # two windows: no CI
+    assert out.loc["season", "windows"] == 6 and out.loc["season", "positive"] == 5
+    assert out.loc["season", "transfer_shrinkage_median"] == pytest.approx(0.25)
+    assert S.transfer_summary(xfer.iloc[:0]).empty

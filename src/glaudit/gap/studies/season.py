@@ -395,6 +395,28 @@ def transfer(contexts: dict[str, Context], rows: pd.DataFrame, diags: dict,
     return df
 
 
+TRANSFER_SUMMARY_COLUMNS = ["facility", "effects", "windows", "transfer_shrinkage_median",
+                            "ci_low", "ci_high", "positive", "own_shrinkage_median"]
+
+
+def transfer_summary(xfer: pd.DataFrame, *, level: float = 0.95) -> pd.DataFrame:
+    """Per facility the median transfer shrinkage on its withheld windows with a bootstrap CI
+    over them (:func:`median_ci`; none for fewer than three), how many are positive and the
+    median of the windows' own shrinkage; the last row, ``season``, pools every withheld window
+    of every facility."""
+    if not len(xfer):
+        return pd.DataFrame(columns=TRANSFER_SUMMARY_COLUMNS)
+    out = []
+    groups = [((f, e), g) for (f, e), g in xfer.groupby(["facility", "effects"], sort=True)]
+    for (facility, effects), g in groups + [(("season", "each facility's own"), xfer)]:
+        med, lo, hi = median_ci(g["shrinkage"], level=level)
+        out.append({"facility": facility, "effects": effects, "windows": len(g),
+                    "transfer_shrinkage_median": med, "ci_low": lo, "ci_high": hi,
+                    "positive": int((g["shrinkage"] > 0).sum()),
+                    "own_shrinkage_median": float(g["own_shrinkage"].median())})
+    return pd.DataFrame(out, columns=TRANSFER_SUMMARY_COLUMNS)
+
+
 def seasonal_trend(rows: pd.DataFrame, diags: dict, min_windows: int = 5) -> pd.DataFrame:
     """Per facility with at least ``min_windows`` reproduced windows and per effect selected
     there: Spearman ρ of the window's own fitted magnitude (its single-effect candidate fit)
