@@ -444,6 +444,59 @@ REPORTED_AT = (
 )
 
 
+#: The same twins diagnosed by the engine that ranked and selected on the held-out half: the
+#: split the engine of issue 34 is compared on, the commit whose table holds its rows and the
+#: table (``--compare-select-on``).
+SELECT_ON_BASELINE = ("development_9", "42048e2", "tables/gap_benchmark.csv")
+
+
+def select_on_comparison(rows: list[dict], settings: Settings) -> pd.DataFrame:
+    """The same twins under both engines (``Settings.select_on``): observable top-1 of each
+    with its Wilson 95 % CI, the exact McNemar p of the paired difference, and how optimistic
+    each engine's reported held-out shrinkage is: ``predicted_shrinkage`` (the verdict's
+    held-out shrinkage) minus the oracle's, over the observable twins where the verdict names
+    the withheld effect (mean and median). Selecting on the held-out half, the half that
+    chose the effect also scores it."""
+    import io
+    import subprocess
+
+    from scipy.stats import binomtest
+
+    split, commit, path = SELECT_ON_BASELINE
+    text = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=paths.ROOT, check=True,
+                          capture_output=True, text=True).stdout
+    old = pd.read_csv(io.StringIO(text))
+    new = pd.DataFrame(rows)
+    keys = ["context", "seed", "label"]
+    both = new.merge(old, on=keys, suffixes=("", "_heldout"))
+    obs = both[both.kind.isin(["single", "pair"])
+               & (both.oracle_shrinkage >= settings.min_shrinkage)]
+    hit_new = obs.top1_group.astype(bool)
+    hit_old = obs.top1_group_heldout.astype(bool)
+    b, c = int((hit_old & ~hit_new).sum()), int((~hit_old & hit_new).sum())
+    p = binomtest(b, b + c).pvalue if b + c else 1.0
+    out = []
+    for engine, hit, pred in (("heldout (ranked, selected and judged on the held-out half; "
+                               f"run at 2ac4512, table of {commit})", hit_old,
+                               "predicted_shrinkage_heldout"),
+                              ("scoring (ranked and selected on the scoring half, judged on "
+                               "the held-out half)", hit_new, "predicted_shrinkage")):
+        named = obs[hit]
+        gap = named[pred] - named["oracle_shrinkage"]
+        out.append({**_proportion_row(split, int(hit.sum()), len(obs)), "engine": engine,
+                    "only_this_engine": c if pred == "predicted_shrinkage" else b,
+                    "mcnemar_p": p, "named_cases": len(named),
+                    "shrinkage_optimism_mean": float(gap.mean()),
+                    "shrinkage_optimism_median": float(gap.median()),
+                    "null_or_ool_named": int((~both[both.kind.isin(["null", "ool"])][
+                        "verdict" if pred == "predicted_shrinkage" else "verdict_heldout"]
+                        .isin(["none", "unexplained"])).sum())})
+    return pd.DataFrame(out)[["split", "engine", "observable_cases", "top1_hits",
+                              "top1_accuracy", "wilson_low", "wilson_high", "only_this_engine",
+                              "mcnemar_p", "named_cases", "shrinkage_optimism_mean",
+                              "shrinkage_optimism_median", "null_or_ool_named"]]
+
+
 def _proportion_row(label: str, hits: int, n: int) -> dict:
     from glaudit.stats import wilson_ci
 
@@ -567,6 +620,9 @@ def main() -> None:
     ap.add_argument("--cache", default=str(paths.BUILD / "gap_benchmark"))
     ap.add_argument("--no-artifacts", action="store_true",
                     help="print only; do not write tables/ and figures/")
+    ap.add_argument("--compare-select-on", action="store_true",
+                    help=f"with --split {SELECT_ON_BASELINE[0]}: the same twins under the engine "
+                    "that selected on the held-out half (gap:benchmark_select_on)")
     ap.add_argument("--pool", action="store_true",
                     help="pool every split whose cases have all run with the current engine "
                          "(no case is run) and tabulate each split's reported history")
@@ -579,6 +635,20 @@ def main() -> None:
     rows = [run_case(c, store, settings, Path(a.cache) / a.split)
             for c in tqdm(todo, desc=f"{a.split} cases")]
     s = summarise(rows, settings)
+    if a.compare_select_on:
+        if a.split != SELECT_ON_BASELINE[0] or a.max_cases is not None:
+            raise SystemExit(f"--compare-select-on needs --split {SELECT_ON_BASELINE[0]} and "
+                             "every case")
+        cmp = select_on_comparison(rows, settings)
+        if not a.no_artifacts:
+            from glaudit.reproduce import Artifacts
+
+            Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper").table(
+                cmp, "gap:benchmark_select_on", "gap_benchmark_select_on",
+                caption="The same twins under the engine that selects on the held-out half and "
+                        "under the one that selects on the scoring half: top-1, McNemar p, and "
+                        "how far each one's reported held-out shrinkage exceeds the oracle's")
+        print(cmp.to_string(index=False))
     ctx = load_context(store, todo[0].context)
     R.replay(ctx)
     t = time.perf_counter()

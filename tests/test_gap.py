@@ -587,6 +587,39 @@ def _benchmark():
     return mod
 
 
+def test_the_select_on_comparison_pairs_the_same_twins_under_both_engines(monkeypatch):
+    """Top-1 of each engine on the same observable twins, the discordant counts and their
+    exact McNemar p, and each engine's shrinkage optimism (reported minus oracle)."""
+    import subprocess
+
+    from glaudit.gap.settings import Settings
+
+    B = _benchmark()
+
+    def row(seed, hit, pred, kind="single", oracle=0.3, verdict="leakage"):
+        return {"context": "c", "seed": seed, "label": "leakage", "kind": kind,
+                "top1_group": hit, "predicted_shrinkage": pred, "oracle_shrinkage": oracle,
+                "verdict": verdict}
+
+    old = pd.DataFrame([row(1, True, 0.5), row(2, True, 0.4), row(3, True, 0.3),
+                        row(4, False, 0.0, verdict="none"),
+                        row(5, None, 0.0, kind="null", oracle=None, verdict="none")])
+    new = [row(1, True, 0.3), row(2, False, 0.0, verdict="none"), row(3, True, 0.3),
+           row(4, True, 0.3), row(5, None, 0.1, kind="null", oracle=None, verdict="leakage")]
+    monkeypatch.setattr(subprocess, "run", lambda *a, **k: type(
+        "R", (), {"stdout": old.to_csv(index=False)})())
+    out = B.select_on_comparison(new, Settings())
+    out.index = ["heldout", "scoring"]
+    assert out.loc["heldout", "top1_hits"] == 3 and out.loc["scoring", "top1_hits"] == 3
+    assert out.loc["heldout", "only_this_engine"] == 1
+    assert out.loc["scoring", "only_this_engine"] == 1
+    assert out.loc["scoring", "mcnemar_p"] == pytest.approx(1.0)
+    assert out.loc["heldout", "shrinkage_optimism_mean"] == pytest.approx(0.1)
+    assert out.loc["scoring", "shrinkage_optimism_mean"] == pytest.approx(0.0)
+    assert out.loc["scoring", "null_or_ool_named"] == 1
+    assert out.loc["heldout", "null_or_ool_named"] == 0
+
+
 def test_benchmark_design_keeps_tuning_apart_and_covers_the_library():
     B = _benchmark()
     rep = B.cases("reported")
