@@ -127,9 +127,13 @@ def test_a_cached_diagnosis_without_the_stage_still_reads():
     entry = sorted((paths.RUNS / "diagnoses").glob("*.json"))[0]
     body = json.loads(entry.read_text())
     body.pop("cache")
-    assert "discovered" not in body
+    assert body.get("discovered") is None  # the engine's cache never holds the stage
+    # a record written before the stage (and before the held-out judge) has neither field
+    body.pop("discovered", None)
+    body.pop("judge", None)
     diag = Diagnosis.from_json(body)
     assert diag.discovered is None and diag.to_json()["discovered"] is None
+    assert diag.judge is None
 
 
 def test_the_cli_prints_what_was_found(capsys):
