@@ -17,9 +17,11 @@ Top-1 counts a hit when the verdict names the withheld effect, or names an alias
 diagnosis from the data alone) that holds it; the strict count, the first-named effect only,
 is printed and tabulated beside it, with the number and size of the alias groups.
 
-Each case's result is cached under ``build/gap_benchmark/`` by a hash of the case, the
+Each case's result is cached under ``runs/gap_benchmark/<split>/`` by a hash of the case, the
 settings and the source of every package module the engine and the twins import, so an
-interrupted run resumes.
+interrupted run resumes. The rows are committed, so a fresh clone pools the splits run with the
+current engine (``--pool``) without re-running them; ``--prune`` removes the rows no current
+case can hit (an earlier engine's).
 
     GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_benchmark.py --split reported
 
@@ -457,15 +459,10 @@ def select_on_comparison(rows: list[dict], settings: Settings) -> pd.DataFrame:
     held-out shrinkage) minus the oracle's, over the observable twins where the verdict names
     the withheld effect (mean and median). Selecting on the held-out half, the half that
     chose the effect also scores it."""
-    import io
-    import subprocess
-
     from scipy.stats import binomtest
 
     split, commit, path = SELECT_ON_BASELINE
-    text = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=paths.ROOT, check=True,
-                          capture_output=True, text=True).stdout
-    old = pd.read_csv(io.StringIO(text))
+    old = _committed_csv(commit, path)
     new = pd.DataFrame(rows)
     keys = ["context", "seed", "label"]
     both = new.merge(old, on=keys, suffixes=("", "_heldout"))
@@ -497,6 +494,17 @@ def select_on_comparison(rows: list[dict], settings: Settings) -> pd.DataFrame:
                               "shrinkage_optimism_median", "null_or_ool_named"]]
 
 
+def _committed_csv(commit: str, path: str) -> pd.DataFrame:
+    """The table ``path`` as committed at ``commit`` (``git show``), so a result is read from
+    the commit that made it rather than from the working tree."""
+    import io
+    import subprocess
+
+    text = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=paths.ROOT, check=True,
+                          capture_output=True, text=True).stdout
+    return pd.read_csv(io.StringIO(text))
+
+
 def _proportion_row(label: str, hits: int, n: int) -> dict:
     from glaudit.stats import wilson_ci
 
@@ -510,13 +518,9 @@ def history() -> pd.DataFrame:
     """Every result a split gave while it was the reported split, read from the summary table
     committed at the time (``git show``), with the Wilson 95 % CI of its observable top-1; the
     last row pools each split's first report."""
-    import subprocess
-
     out = []
     for split, commit, path, what in REPORTED_AT:
-        text = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=paths.ROOT, check=True,
-                              capture_output=True, text=True).stdout
-        s = pd.read_csv(__import__("io").StringIO(text)).set_index("metric")["value"]
+        s = _committed_csv(commit, path).set_index("metric")["value"]
         n = int(float(s["detectable_cases"]))
         hits = int(round(float(s["top1_accuracy_detectable"]) * n))
         out.append({**_proportion_row(split, hits, n), "commit": commit, "run": what,
@@ -543,6 +547,21 @@ def current_rows(cache: Path, settings: Settings) -> dict[str, list[dict]]:
         if all(f.is_file() for f in files):
             out[split] = [json.loads(f.read_text()) for f in files]
     return out
+
+
+def prune_stale(cache: Path, settings: Settings) -> list[Path]:
+    """Remove the cached rows under ``cache/<split>/`` that no case of the split can hit with
+    the current engine and ``settings`` (rows of an earlier engine); returns them."""
+    removed = []
+    for split in SPLITS:
+        keep = {c.key(settings) for c in cases(split)}
+        folder = cache / split
+        stale = sorted(f for f in folder.glob("*.json") if f.stem not in keep) \
+            if folder.is_dir() else []
+        for f in stale:
+            f.unlink()
+        removed += stale
+    return removed
 
 
 def pooled(rows_by_split: dict[str, list[dict]], settings: Settings) -> pd.DataFrame:
@@ -617,7 +636,7 @@ def main() -> None:
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--select-on", choices=["scoring", "heldout"], default="scoring",
                     help="where the diagnosis ranks and selects (Settings.select_on)")
-    ap.add_argument("--cache", default=str(paths.BUILD / "gap_benchmark"))
+    ap.add_argument("--cache", default=str(paths.run_cache_dir() / "gap_benchmark"))
     ap.add_argument("--no-artifacts", action="store_true",
                     help="print only; do not write tables/ and figures/")
     ap.add_argument("--compare-select-on", action="store_true",
@@ -626,8 +645,15 @@ def main() -> None:
     ap.add_argument("--pool", action="store_true",
                     help="pool every split whose cases have all run with the current engine "
                          "(no case is run) and tabulate each split's reported history")
+    ap.add_argument("--prune", action="store_true",
+                    help="remove the cached rows no current case can hit (an earlier "
+                         "engine's) and stop")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on)
+    if a.prune:
+        removed = prune_stale(Path(a.cache), settings)
+        print(f"removed {len(removed)} stale rows under {a.cache}")
+        return
     if a.pool:
         return pool_main(a, settings)
     store = open_store()

@@ -25,8 +25,8 @@ J (column ``asked``), and the summary gives both counts.
 
 The magnitudes were set on the tuning windows (:data:`TUNING`, used while the stage was
 written); the reported windows (:data:`REPORTED`) were declared before any of their cases ran.
-Each case's row is cached under ``build/gap_discovery/`` by a hash of the case and the source of
-every package module it runs, so an interrupted run resumes.
+Each case's row is cached under ``runs/gap_discovery/`` (committed) by a hash of the case and
+the source of every package module it runs, so an interrupted run resumes.
 
     GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_discovery.py
 
@@ -159,7 +159,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--split", choices=list(FIRST_SEED), default="reported")
     ap.add_argument("--n-jobs", type=int, default=2)
-    ap.add_argument("--cache", default=str(paths.BUILD / "gap_discovery"))
+    ap.add_argument("--cache", default=str(paths.run_cache_dir() / "gap_discovery"))
     ap.add_argument("--no-artifacts", action="store_true")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs)

@@ -25,6 +25,10 @@ holds no evidence of it. The
 machinery is checked on the intact window: passed through it with the factor 1, its data
 fingerprint and so its diagnosis are the intact ones.
 
+Each withheld window's diagnosis is cached under ``runs/gap_real_withheld/`` (committed) by a
+hash of the case, the withheld window's data, the settings and the engine's source, so an
+interrupted run resumes and a fresh clone re-tabulates without re-running.
+
 Windows (declared before any case ran): two per edition for AGC1, AGC2, AGC3-exp1 and AGC4,
 among the season windows whose inputs close and whose selection leaves room for one more effect
 (at most two of ``max_effects`` = 3 selected); and a second set of eight, declared after the
@@ -182,7 +186,7 @@ def main() -> None:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n-jobs", type=int, default=2)
-    ap.add_argument("--cache", default=str(paths.BUILD / "gap_real_withheld"))
+    ap.add_argument("--cache", default=str(paths.run_cache_dir() / "gap_real_withheld"))
     ap.add_argument("--no-artifacts", action="store_true")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs)

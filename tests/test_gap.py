@@ -620,6 +620,22 @@ def test_the_select_on_comparison_pairs_the_same_twins_under_both_engines(monkey
     assert out.loc["heldout", "null_or_ool_named"] == 0
 
 
+def test_prune_removes_only_the_rows_no_current_case_can_hit(tmp_path):
+    from glaudit.gap.settings import Settings
+
+    B = _benchmark()
+    settings = Settings()
+    current = B.cases("tuning")[0].key(settings)
+    folder = tmp_path / "tuning"
+    folder.mkdir()
+    for stem in (current, "0123456789abcdef"):
+        (folder / f"{stem}.json").write_text("{}")
+    removed = B.prune_stale(tmp_path, settings)
+    assert [p.stem for p in removed] == ["0123456789abcdef"]
+    assert [p.stem for p in folder.iterdir()] == [current]
+    assert B.prune_stale(tmp_path, settings) == []
+
+
 def test_benchmark_design_keeps_tuning_apart_and_covers_the_library():
     B = _benchmark()
     rep = B.cases("reported")
