@@ -39,6 +39,7 @@ CI excluding zero) — declared before the current reported split was run.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import time
 from dataclasses import asdict, dataclass
@@ -156,9 +157,11 @@ class Case:
         return "+".join(n for n, _ in self.effects)
 
 
+@functools.lru_cache(maxsize=1)
 def code_hash() -> str:
     """Fingerprint of the gap engine, the twins and every package module they import: a change
-    to any of them re-runs every case."""
+    to any of them re-runs every case. Read once per process (the source does not change while
+    it runs)."""
     from glaudit.gap.studies.season import ENGINE
     from glaudit.provenance import code_fingerprint
 
@@ -443,6 +446,8 @@ REPORTED_AT = (
      "first report (as the reported split, run at 6b929e6)"),
     ("development_9", "42048e2", "tables/gap_benchmark_summary.csv",
      "first report (as the reported split, run at 2ac4512)"),
+    ("reported", "5d92884", "tables/gap_benchmark_summary.csv",
+     "first report (run at 05bfb51, the engine that selects on the scoring half)"),
 )
 
 
@@ -567,12 +572,18 @@ def prune_stale(cache: Path, settings: Settings) -> list[Path]:
 def pooled(rows_by_split: dict[str, list[dict]], settings: Settings) -> pd.DataFrame:
     """Observable top-1 of each split run with the current engine and of their pool (the
     benchmark's headline), each with its Wilson 95 % CI, beside the strict count, the null and
-    out-of-library results and which splits had been seen when the engine was fixed."""
+    out-of-library results and which splits had been seen when the engine was fixed. Beside
+    them, top-1 over the library cases whose held-out gap exceeds ``none_factor`` × the noise J
+    (``above_noise_*``, with its Wilson CI): where the log holds more than noise."""
     out = []
     for split, rows in rows_by_split.items():
         s = summarise(rows, settings)
         n = s["detectable_cases"]
         out.append({"split": split, "observable_cases": n,
+                    "above_noise_cases": s["above_noise_cases"],
+                    "above_noise_hits": int(round(s["top1_accuracy_above_noise"]
+                                                  * s["above_noise_cases"]))
+                    if s["above_noise_cases"] else 0,
                     "top1_hits": int(round(s["top1_accuracy_detectable"] * n)),
                     "top1_strict_hits": int(round(s["top1_accuracy_detectable_strict"] * n)),
                     "null_false_positives": s["null_false_positives"],
@@ -580,16 +591,25 @@ def pooled(rows_by_split: dict[str, list[dict]], settings: Settings) -> pd.DataF
                     "ool_cases": s["ool_cases"],
                     "role": "reported (unseen when the engine was fixed)"
                     if split == "reported" else "development"})
-    counts = ["observable_cases", "top1_hits", "top1_strict_hits", "null_false_positives",
-              "null_cases", "ool_attributed", "ool_cases"]
+    counts = ["observable_cases", "top1_hits", "top1_strict_hits", "above_noise_cases",
+              "above_noise_hits", "null_false_positives", "null_cases", "ool_attributed",
+              "ool_cases"]
     total = pd.DataFrame(out)[counts].sum()
     out.append({"split": "pooled", **{c: int(total[c]) for c in counts},
                 "role": f"current engine, {len(rows_by_split)} split"
                         f"{'s' if len(rows_by_split) != 1 else ''}"})
-    out = [{**r, **_proportion_row(r["split"], r["top1_hits"], r["observable_cases"])}
-           for r in out]
+    from glaudit.stats import wilson_ci
+
+    for r in out:
+        r.update(_proportion_row(r["split"], r["top1_hits"], r["observable_cases"]))
+        lo, hi = wilson_ci(r["above_noise_hits"], r["above_noise_cases"])
+        r.update(above_noise_accuracy=r["above_noise_hits"] / r["above_noise_cases"]
+                 if r["above_noise_cases"] else np.nan,
+                 above_noise_wilson_low=lo, above_noise_wilson_high=hi)
     return pd.DataFrame(out)[["split", "role", "observable_cases", "top1_hits",
                               "top1_accuracy", "wilson_low", "wilson_high", "top1_strict_hits",
+                              "above_noise_cases", "above_noise_hits", "above_noise_accuracy",
+                              "above_noise_wilson_low", "above_noise_wilson_high",
                               "null_false_positives", "null_cases", "ool_attributed",
                               "ool_cases"]]
 
@@ -757,6 +777,9 @@ def pool_main(a, settings: Settings) -> None:
     print(f"pooled top-1 accuracy ({p.role}): {p.top1_hits}/"
           f"{p.observable_cases} = {p.top1_accuracy:.2f} (Wilson 95 % CI {p.wilson_low:.2f}-"
           f"{p.wilson_high:.2f})")
+    print(f"pooled top-1 where the held-out gap exceeds noise: {p.above_noise_hits}/"
+          f"{p.above_noise_cases} = {p.above_noise_accuracy:.2f} (Wilson 95 % CI "
+          f"{p.above_noise_wilson_low:.2f}-{p.above_noise_wilson_high:.2f})")
 
 
 if __name__ == "__main__":

@@ -723,6 +723,14 @@ def test_benchmark_summary_counts_what_it_says():
         pytest.approx(wilson_ci(4, 8))
     assert tuple(p.loc["pooled", ["null_false_positives", "null_cases"]]) == (2, 2)
     assert p.loc["reported", "role"].startswith("reported")
+    # and beside it top-1 where the held-out gap exceeds noise, pooled the same way
+    n_above = s["above_noise_cases"]
+    assert p.loc["pooled", "above_noise_cases"] == 2 * n_above
+    assert p.loc["pooled", "above_noise_hits"] == \
+        2 * round(s["top1_accuracy_above_noise"] * n_above)
+    assert (p.loc["pooled", "above_noise_wilson_low"], p.loc["pooled",
+            "above_noise_wilson_high"]) == pytest.approx(
+        wilson_ci(p.loc["pooled", "above_noise_hits"], 2 * n_above))
 
 
 def test_wilson_interval_of_a_proportion():
@@ -743,7 +751,7 @@ def test_benchmark_history_reads_each_first_report_from_git():
         pytest.skip("the history is read from the repository's git history")
     h = B.history()
     first = h[h.run.str.startswith("first report")]
-    assert set(first.split) == set(B.SPLITS) - {"tuning", "reported"}
+    assert set(first.split) == set(B.SPLITS) - {"tuning"}
     assert h.iloc[-1].top1_hits == first.top1_hits.sum()
     assert h.iloc[-1].observable_cases == first.observable_cases.sum()
 
