@@ -751,7 +751,8 @@ def test_benchmark_history_reads_each_first_report_from_git():
         pytest.skip("the history is read from the repository's git history")
     h = B.history()
     first = h[h.run.str.startswith("first report")]
-    assert set(first.split) == set(B.SPLITS) - {"tuning"}
+    # every split but tuning has a first report, the reported split once it has run
+    assert set(B.SPLITS) - {"tuning", "reported"} <= set(first.split) <= set(B.SPLITS) - {"tuning"}
     assert h.iloc[-1].top1_hits == first.top1_hits.sum()
     assert h.iloc[-1].observable_cases == first.observable_cases.sum()
 
