@@ -42,7 +42,7 @@ import argparse
 import functools
 import json
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +55,7 @@ from glaudit.data.store import open_store
 from glaudit.gap import cells
 from glaudit.gap import effects as E
 from glaudit.gap.diagnose import Settings, diagnose
+from glaudit.gap.settings import SELECT_ON
 from glaudit.gap.twin import make_twin
 from glaudit.safeio import atomic_write_text
 
@@ -499,6 +500,52 @@ def select_on_comparison(rows: list[dict], settings: Settings) -> pd.DataFrame:
                               "shrinkage_optimism_median", "null_or_ool_named"]]
 
 
+def engine_comparison(rows: dict[str, list[dict]], settings: Settings) -> pd.DataFrame:
+    """The same twins under two engines (``rows``: ``Settings.select_on`` -> the split's rows,
+    in case order): observable top-1 of each with its Wilson 95 % CI, the strict count, top-1
+    where the held-out gap exceeds ``none_factor`` × the noise J, the null and out-of-library
+    cases named, seconds per diagnosis, and the exact McNemar p of the paired difference with
+    how many cases only that engine gets right."""
+    from scipy.stats import binomtest
+
+    from glaudit.stats import wilson_ci
+
+    (a, ra), (b, rb) = rows.items()
+    da, db = pd.DataFrame(ra), pd.DataFrame(rb)
+    keys = ["context", "seed", "label"]
+    both = da.merge(db, on=keys, suffixes=("_a", "_b"))
+    obs = both[both.kind_a.isin(["single", "pair"])
+               & (both.oracle_shrinkage_a >= settings.min_shrinkage)]
+    hit_a, hit_b = obs.top1_group_a.astype(bool), obs.top1_group_b.astype(bool)
+    only = {a: int((hit_a & ~hit_b).sum()), b: int((hit_b & ~hit_a).sum())}
+    p = binomtest(only[a], only[a] + only[b]).pvalue if only[a] + only[b] else 1.0
+    out = []
+    for engine, df in ((a, da), (b, db)):
+        s = summarise(df.to_dict("records"), settings)
+        n = s["detectable_cases"]
+        m = s["above_noise_cases"]
+        an_hits = int(round(s["top1_accuracy_above_noise"] * m)) if m else 0
+        lo, hi = wilson_ci(an_hits, m)
+        out.append({**_proportion_row(str(df.split.iloc[0]),
+                                      int(round(s["top1_accuracy_detectable"] * n)), n),
+                    "engine": engine,
+                    "top1_strict_hits": int(round(s["top1_accuracy_detectable_strict"] * n)),
+                    "above_noise_cases": m, "above_noise_hits": an_hits,
+                    "above_noise_wilson_low": lo, "above_noise_wilson_high": hi,
+                    "null_false_positives": s["null_false_positives"],
+                    "null_cases": s["null_cases"], "ool_attributed": s["ool_attributed"],
+                    "ool_cases": s["ool_cases"], "misattributed_cases": s["misattributed_cases"],
+                    "seconds_per_diagnosis": s["seconds_per_diagnosis"],
+                    "only_this_engine": only[engine], "mcnemar_p": p})
+    return pd.DataFrame(out)[["split", "engine", "observable_cases", "top1_hits",
+                              "top1_accuracy", "wilson_low", "wilson_high", "top1_strict_hits",
+                              "above_noise_cases", "above_noise_hits",
+                              "above_noise_wilson_low", "above_noise_wilson_high",
+                              "null_false_positives", "null_cases", "ool_attributed",
+                              "ool_cases", "misattributed_cases", "seconds_per_diagnosis",
+                              "only_this_engine", "mcnemar_p"]]
+
+
 def _committed_csv(commit: str, path: str) -> pd.DataFrame:
     """The table ``path`` as committed at ``commit`` (``git show``), so a result is read from
     the commit that made it rather than from the working tree."""
@@ -654,7 +701,7 @@ def main() -> None:
     ap.add_argument("--split", choices=list(SPLITS), default="reported")
     ap.add_argument("--max-cases", type=int, default=None, help="the first N cases only")
     ap.add_argument("--n-jobs", type=int, default=2)
-    ap.add_argument("--select-on", choices=["scoring", "heldout"], default="scoring",
+    ap.add_argument("--select-on", choices=list(SELECT_ON), default="scoring",
                     help="where the diagnosis ranks and selects (Settings.select_on)")
     ap.add_argument("--cache", default=str(paths.run_cache_dir() / "gap_benchmark"))
     ap.add_argument("--no-artifacts", action="store_true",
@@ -662,6 +709,10 @@ def main() -> None:
     ap.add_argument("--compare-select-on", action="store_true",
                     help=f"with --split {SELECT_ON_BASELINE[0]}: the same twins under the engine "
                     "that selected on the held-out half (gap:benchmark_select_on)")
+    ap.add_argument("--compare-engines", action="store_true",
+                    help="with --select-on crossfit: the same twins under the engine that "
+                         "selects on the scoring half, from the cache (every case must have "
+                         "run there; gap:benchmark_crossfit)")
     ap.add_argument("--pool", action="store_true",
                     help="pool every split whose cases have all run with the current engine "
                          "(no case is run) and tabulate each split's reported history")
@@ -694,6 +745,28 @@ def main() -> None:
                 caption="The same twins under the engine that selects on the held-out half and "
                         "under the one that selects on the scoring half: top-1, McNemar p, and "
                         "how far each one's reported held-out shrinkage exceeds the oracle's")
+        print(cmp.to_string(index=False))
+    if a.compare_engines:
+        if a.select_on != "crossfit" or a.max_cases is not None:
+            raise SystemExit("--compare-engines needs --select-on crossfit and every case")
+        base = replace(settings, select_on="scoring")
+        files = [Path(a.cache) / a.split / f"{c.key(base)}.json" for c in todo]
+        missing = [f for f in files if not f.is_file()]
+        if missing:
+            raise SystemExit(f"{len(missing)} cases of {a.split} have not run with the engine "
+                             f"that selects on the scoring half (first: {missing[0]}); run "
+                             f"--split {a.split} first")
+        cmp = engine_comparison({"scoring": [json.loads(f.read_text()) for f in files],
+                                 "crossfit": rows}, settings)
+        if not a.no_artifacts:
+            from glaudit.reproduce import Artifacts
+
+            Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper").table(
+                cmp, "gap:benchmark_crossfit", f"gap_benchmark_crossfit_{a.split}",
+                caption=f"The {a.split} twins under the engine that selects on the scoring "
+                        "half and judges on the held-out one, and under the one that "
+                        "cross-fits both ways: top-1, above noise, null and out-of-library, "
+                        "McNemar p")
         print(cmp.to_string(index=False))
     ctx = load_context(store, todo[0].context)
     R.replay(ctx)

@@ -620,6 +620,32 @@ def test_the_select_on_comparison_pairs_the_same_twins_under_both_engines(monkey
     assert out.loc["heldout", "null_or_ool_named"] == 0
 
 
+def test_the_engine_comparison_pairs_the_committed_twins_case_by_case():
+    """The committed development_9 rows (current engine) against a copy with one observable
+    hit turned into a miss: the hits, the discordant counts and McNemar p follow, and the
+    first engine's hits are the pooled table's for that split."""
+    import copy
+
+    from glaudit import paths
+    from glaudit.gap.settings import Settings
+
+    B = _benchmark()
+    rows = B.current_rows(paths.ROOT / "runs" / "gap_benchmark", Settings())["development_9"]
+    worse = copy.deepcopy(rows)
+    flip = next(r for r in worse if r["kind"] in ("single", "pair") and r["top1_group"]
+                and r["oracle_shrinkage"] >= Settings().min_shrinkage)
+    flip.update(top1_group=False, top1=False, verdict="none")
+    out = B.engine_comparison({"scoring": rows, "crossfit": worse}, Settings()).set_index(
+        "engine")
+    pooled = pd.read_csv(paths.TABLES / "gap_benchmark_pooled.csv").set_index("split")
+    assert out.loc["scoring", "top1_hits"] == pooled.loc["development_9", "top1_hits"]
+    assert out.loc["crossfit", "top1_hits"] == out.loc["scoring", "top1_hits"] - 1
+    assert out.loc["scoring", "only_this_engine"] == 1
+    assert out.loc["crossfit", "only_this_engine"] == 0
+    assert out.loc["scoring", "mcnemar_p"] == pytest.approx(1.0)
+    assert (out.observable_cases == pooled.loc["development_9", "observable_cases"]).all()
+
+
 def test_prune_removes_only_the_rows_no_current_case_can_hit(tmp_path):
     from glaudit.gap.settings import Settings
 

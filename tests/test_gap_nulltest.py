@@ -135,3 +135,36 @@ def test_the_magnitude_grid_lies_in_the_prior_range_on_both_sides_of_the_default
     z0 = e.to_unit(e.default)
     if 0 < z0 < 1:  # the default inside the range: steps on both sides
         assert min(grid) < e.default < max(grid)
+
+
+def _crossfit_choice(fr: C.Frame, sim0: dict, grids: dict, res: N.MaxT) -> str:
+    """What the cross-fitted diagnosis weighs first, computed directly: each half's choice of
+    least J there; the one of larger cross-fitted shrinkage when the two differ."""
+    mirrored = C.Frame(fr.time, fr.obs, fr.valid, ~fr.scoring, fr.block, fr.regimes)
+    picks = {_scoring_choice(fr, sim0, grids), _scoring_choice(mirrored, sim0, grids)}
+    return max(sorted(picks), key=lambda k: res.crossfit_shrinkage[k])
+
+
+def test_on_pure_noise_the_cross_fitted_p_holds_its_level():
+    """Selecting on each half and weighing the choice over the whole window, each half
+    predicted by the other's grid fit: over 300 noise-only logs its p_crossfit is at most 0.05
+    in about 5 % of them."""
+    sim0, hits = _sim0(), 0
+    grids = _grids(sim0)
+    for seed in range(300):
+        fr = _frame(_noisy(sim0, seed))
+        res = N.max_t(fr, sim0, grids, SD, draws=400, seed=30_000 + seed, alpha=0.05)
+        hits += res.p_crossfit[_crossfit_choice(fr, sim0, grids, res)] <= 0.05
+    assert 0.01 <= hits / 300 <= 0.10, hits
+
+
+def test_a_planted_effect_is_found_by_the_cross_fitted_statistic_too():
+    sim0 = _sim0()
+    obs = _noisy(sim0, 3)
+    obs["rh_air"] = obs["rh_air"] + 2.0 * SD["rh_air"] * (np.arange(HOURS) % 24 < 6)
+    fr = _frame(obs)
+    res = N.max_t(fr, sim0, _grids(sim0), SD, draws=2000, seed=1, alpha=0.05)
+    assert _crossfit_choice(fr, sim0, _grids(sim0), res) == "night_rh"
+    assert res.p_crossfit["night_rh"] <= 0.01
+    assert max(res.crossfit_shrinkage[k] for k in SHAPES if k != "night_rh") \
+        < res.crossfit_shrinkage["night_rh"]

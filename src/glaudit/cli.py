@@ -349,7 +349,9 @@ def print_diagnosis(name: str, diag) -> None:
     judge = diag.judge or {}
     if judge.get("selected_on") == "scoring":
         print_judge(judge)
-    if not noise["gap_exceeds_noise"]:
+    if judge.get("selected_on") == "crossfit":
+        print_crossfit(judge)
+    elif not noise["gap_exceeds_noise"]:
         top = diag.candidates[0]
         said = (f"the selection-aware Monte Carlo test under the noise model: p = "
                 f"{judge['p_selected']:.4f} for {judge['lead']}" if judge.get("p_selected")
@@ -384,6 +386,24 @@ def print_judge(judge: dict) -> None:
     for r in judge.get("steps", []):
         print(f"    held-out shrinkage of {' + '.join(r['effects'])} over the step before: "
               f"{r['heldout_shrinkage']:.1%} (95 % CI {r['ci_low']:.1%} to {r['ci_high']:.1%})")
+
+
+def print_crossfit(judge: dict) -> None:
+    """The cross-fitted judge's lines: what each direction put forward, each effect's
+    cross-fitted shrinkage over the whole window, and what is named."""
+    put = judge["proposed_by"]
+    print("  cross-fitted: selected on the scoring half, "
+          f"{', '.join(put['scoring']) or 'nothing'}; selected on the held-out half, "
+          f"{', '.join(put['heldout']) or 'nothing'}")
+    for r in judge["tested"]:
+        print(f"    {r['effect']}: cross-fitted shrinkage over the window "
+              f"{r['crossfit_shrinkage']:.1%} ({r['level']:.1%} CI {r['ci_low']:.1%} to "
+              f"{r['ci_high']:.1%}){'' if r['passes'] else ' (does not pass)'}")
+    if judge.get("p_crossfit") is not None:
+        print(f"    the window's gap is within noise: Monte Carlo p of the cross-fitted "
+              f"selection {judge['p_crossfit']:.4f}")
+    print(f"    {judge['named'] + ' named: ' if judge['named'] else 'nothing named: '}"
+          f"{judge['note']}")
 
 
 def print_discovery(found: dict | None) -> None:

@@ -56,7 +56,7 @@ class Frame:
     time: pd.DatetimeIndex
     obs: dict            # channel -> (n,) logged values (vp_air in kPa)
     valid: dict          # channel -> (n,) bool: valid row with a finite log
-    scoring: np.ndarray  # (n,) bool: first half (scoring); the rest is held out
+    scoring: np.ndarray  # (n,) bool: the scoring half (first, unless MIRRORED); rest held out
     block: np.ndarray    # (n,) int: bootstrap block of each hour
     regimes: dict        # regime label -> (family, (n,) bool)
 
@@ -134,8 +134,16 @@ def logged_vp(t_c, rh) -> np.ndarray:
     return physics.vapour_pressure(np.asarray(t_c, float), np.asarray(rh, float)) / 1000.0
 
 
+#: ``Context.meta["halves"]`` of a window whose halves are swapped: its scoring half is the hours
+#: from ``split_time`` on and its held-out half the hours before (the cross-fit's second
+#: direction, :mod:`glaudit.gap.diagnose`).
+MIRRORED = "mirrored"
+
+
 def frame(ctx: Context, block_hours: int = 6) -> Frame:
-    """The :class:`Frame` of a context (blocks of ``block_hours`` contiguous hours)."""
+    """The :class:`Frame` of a context (blocks of ``block_hours`` contiguous hours): the
+    scoring half is the hours before ``split_time``, or from it on when the context's
+    ``meta["halves"]`` is :data:`MIRRORED`."""
     ind = ctx.indoor
     valid = ctx.actions["valid"].to_numpy(bool) if "valid" in ctx.actions else \
         np.ones(len(ind), bool)
@@ -143,8 +151,10 @@ def frame(ctx: Context, block_hours: int = 6) -> Frame:
     obs["vp_air"] = logged_vp(obs["t_air"], obs["rh_air"])
     time = pd.DatetimeIndex(ind["time"])
     hours = ((time - time[0]).total_seconds() // 3600).to_numpy().astype(int)
+    before = np.asarray(time < ctx.split_time)
+    scoring = ~before if ctx.meta.get("halves") == MIRRORED else before
     return Frame(time, obs, {c: valid & np.isfinite(v) for c, v in obs.items()},
-                 (time < ctx.split_time), hours // block_hours, regimes(ctx))
+                 scoring, hours // block_hours, regimes(ctx))
 
 
 def simulated(hourly: pd.DataFrame) -> dict:

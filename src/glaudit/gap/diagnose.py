@@ -5,10 +5,14 @@ The window is split at ``split_time`` into a *scoring* half (fitted on) and a *h
 Candidates are ranked and selected on the *selection half*, ``Settings.select_on``: the
 scoring half by default, so that the held-out half only judges what was selected (stage 5);
 ``heldout`` ranks, selects and judges on the held-out half, as the engine did before issue 34,
-and is kept to compare the two. Every statistic below that decides is computed on the
-selection half; every held-out figure is reported beside it. The procedure (all thresholds in
-:class:`Settings`, fixed on the tuning twins of ``benchmarks/gap_benchmark.py`` before its
-reported run):
+and is kept to compare the two. ``crossfit`` runs stages 2–5 both ways — on the window's
+halves and with them swapped (:data:`glaudit.gap.cells.MIRRORED`) — and names an effect on its
+cross-fitted shrinkage over the whole window, each half predicted by the fit on the other
+(:func:`crossfit_judge`, :mod:`glaudit.gap.crossfit`): every hour is judged by a fit that never
+saw it, with twice the hours the held-out half alone has. Every statistic below that decides
+is computed on the selection half; every held-out figure is reported beside it. The
+procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
+``benchmarks/gap_benchmark.py`` before its reported run):
 
 1. **Where.** Replay the logged actions through default GreenLight; hourly residuals
    (simulated − logged) are split into channel × regime cells (:mod:`glaudit.gap.cells`) with
@@ -75,6 +79,7 @@ from glaudit.data import grounding
 from glaudit.data.contract import Context
 from glaudit.executor import parallel_map
 from glaudit.gap import cells, nulltest
+from glaudit.gap import crossfit as CF
 from glaudit.gap import effects as E
 from glaudit.gap.fitting import evaluate, fingerprint, fit_task, grid_task
 from glaudit.gap.judging import (Judged, alias_half, alias_measures, cell_shrinkage,
@@ -242,7 +247,7 @@ class Judgement:
 def _step_rows(w: Window, steps: list, settings: Settings) -> list[dict]:
     """Each forward step's held-out shrinkage over the step before, with its CI."""
     fr, rows = w.frame, []
-    prev = cells.block_sse(fr, w.sim0, fr.heldout)
+    prev = w.base_sse
     for effects, step_sim in steps:
         after = cells.block_sse(fr, step_sim, fr.heldout)
         point, lo, hi = cells.shrinkage_ci(prev, after, w.weights, w.heldout_blocks,
@@ -262,9 +267,12 @@ def _member_tests(w: Window, members: list[Judged], settings: Settings) -> list[
     for m in members:
         if m.sim is None:
             continue
-        point, lo, hi = cells.shrinkage_ci(w.base_sse,
-                                           cells.block_sse(w.frame, m.sim, w.frame.heldout),
-                                           w.weights, w.heldout_blocks, level)
+        if len(members) == 1:   # its held-out CI at the diagnosis's level, as judged
+            point, lo, hi = m.shrinkage, m.ci_low, m.ci_high
+        else:
+            point, lo, hi = cells.shrinkage_ci(
+                w.base_sse, cells.block_sse(w.frame, m.sim, w.frame.heldout), w.weights,
+                w.heldout_blocks, level)
         out.append({"effect": m.effect, "heldout_shrinkage": point, "ci_low": lo,
                     "ci_high": hi, "level": level,
                     "passes": bool(np.isfinite(lo) and lo > 0
@@ -333,6 +341,97 @@ def heldout_judge(w: Window, choice: Choice, judged: list[Judged], proposal: tup
     if lead is None:
         return Judgement(record, {}, w.sim0, None, family)
     return Judgement(record, selected, sim, lead, family)
+
+
+# ----------------------------------------------------------------- stage 5, cross-fitted
+def _proposed(d: "Direction") -> list[str]:
+    """What one direction puts forward: its first effect, else the pair it left ambiguous."""
+    return [d.choice.lead.effect] if d.choice.lead is not None else list(d.choice.ambiguous)
+
+
+def crossfit_judge(fwd: "Direction", mirror: "Direction", settings: Settings,
+                   progress: bool) -> Judgement:
+    """The cross-fitted judge (``select_on`` ``crossfit``, :mod:`glaudit.gap.crossfit`). Each
+    direction puts forward its first effect, or the pair it left ambiguous
+    (:func:`_proposed`). The effects both put forward are weighed — or, when they put forward
+    none in common, every one either does — by their cross-fitted shrinkage over the whole
+    window (the window's held-out half predicted by the fit on its scoring half and the
+    reverse), Bonferroni over the effects weighed. The best one is named when it passes (CI
+    above zero, at least ``min_shrinkage``) and, of two or more, is ahead of the next by
+    ``margin`` with the paired difference's CI above zero, or is its alias over the window
+    (:func:`is_alias`: the window cannot tell them apart, the verdict names the group); two
+    that pass and cannot be told apart otherwise are ``ambiguous``. When the whole window's
+    gap is within measurement noise, the cross-fitted selection's Monte Carlo p under the
+    noise model (:mod:`glaudit.gap.nulltest`, ``p_crossfit``, times the number weighed) must
+    also be at most ``family_alpha``. The named effect's selection is the forward selection
+    of the window's own scoring half from it, and the verdict's J_after is its held-out J as
+    in the other engines. Each direction's own judgement is recorded (``directions``)."""
+    w, fr = fwd.w, fwd.w.frame
+    put = {"scoring": _proposed(fwd), "heldout": _proposed(mirror)}
+    common = [e for e in put["scoring"] if e in put["heldout"]]
+    weighed = common or list(dict.fromkeys(put["scoring"] + put["heldout"]))
+    by_s = {c.effect: c for c in fwd.judged}
+    by_h = {c.effect: c for c in mirror.judged}
+    fits = {e: (by_s[e].sim, by_h[e].sim) for e in weighed
+            if by_s[e].sim is not None and by_h[e].sim is not None}
+    ww = CF.whole_window(fr, w.sim0, settings)
+    exceeds = bool(ww.j_before > settings.none_factor * w.j_noise)
+    level = 1.0 - (1.0 - settings.level) / max(len(fits), 1)
+    rows, boots = CF.weigh(fr, ww, fits, level, settings.min_shrinkage)
+    base = {"selected_on": "crossfit", "judged_on": "crossfit",
+            "proposed_by": put, "proposed": [r["effect"] for r in rows],
+            "directions": {"scoring": fwd.judgement.record,
+                           "heldout": mirror.judgement.record},
+            "whole_window_J_before": ww.j_before, "gap_exceeds_noise": exceeds,
+            "tested": rows, "difference": None, "p_crossfit": None, "ambiguous": []}
+    name, why = None, "nothing put forward by either direction"
+    if rows:
+        best = rows[0]
+        name = best["effect"] if best["passes"] else None
+        why = ("the cross-fitted shrinkage of the best effect put forward is below "
+               "min_shrinkage or its CI includes zero") if name is None \
+            else "passes the cross-fitted test"
+    if name is not None and len(rows) > 1:
+        second = rows[1]
+        diff = CF.difference(boots, name, second["effect"],
+                             best["crossfit_shrinkage"] - second["crossfit_shrinkage"], level)
+        pair = alias_measures(fr, fits[name][0], fits[second["effect"]][0], w.sim0, w.j_noise)
+        diff.update(pair, alias=is_alias(pair, settings))
+        base["difference"] = diff
+        ahead = diff["difference"] >= settings.margin and diff["ci_low"] > 0
+        if not ahead and not diff["alias"] and second["passes"]:
+            base["ambiguous"] = [name, second["effect"]]
+            name, why = None, (f"ambiguous: {second['effect']} passes too, not within "
+                               f"margin {settings.margin} with a paired CI above zero, and "
+                               "not an alias over the window")
+        elif not ahead and diff["alias"]:
+            why += f"; {second['effect']} is its alias over the window (the verdict names both)"
+        else:
+            why += f"; ahead of {second['effect']}"
+    family = fwd.judgement.family or mirror.judgement.family
+    if name is not None and not exceeds:
+        if family is None:
+            family = family_test(w, list(settings.effects), settings, progress)
+        p = min(1.0, family.p_crossfit[name] * len(rows))
+        base["p_crossfit"] = p
+        if p > settings.family_alpha:
+            name, why = None, (f"the whole window's gap is within noise and the cross-fitted "
+                               f"selection's Monte Carlo p ({p:.3g}) exceeds family_alpha")
+    if name is None:
+        return Judgement({**base, "named": None, "confirmed": False if rows else None,
+                          "steps": [], "note": why,
+                          "support": f"cross-fitted: nothing named ({why})"},
+                         {}, w.sim0, None, family)
+    lead = by_s[name]
+    proposal = fwd.proposal
+    if not proposal[0] or next(iter(proposal[0])) != name:
+        proposal = forward_selection(w, fwd.judged, Choice(dict(lead.values), lead.sim, lead,
+                                                           why), settings, progress)
+    selected, sim, steps = proposal
+    return Judgement({**base, "named": name, "confirmed": True,
+                      "steps": _step_rows(w, steps, settings), "note": why,
+                      "support": f"cross-fitted: {name} {why}"},
+                     selected, sim, lead, family)
 
 
 # ----------------------------------------------------------------- stage 6: verdict
@@ -451,9 +550,13 @@ def _settings_record(settings: Settings) -> dict:
             "noise_model": "AR(1), see glaudit.gap.noise",
             "objective": f"{physics.J_FORMULA}, hourly",
             "halves": "scoring: hours before split_time; held out: the rest",
-            "selection": ("candidates ranked and selected on the scoring half; the held-out "
-                          "half only judges" if settings.select_on == "scoring" else
-                          "candidates ranked, selected and judged on the held-out half")}
+            "selection": {
+                "scoring": "candidates ranked and selected on the scoring half; the held-out "
+                           "half only judges",
+                "heldout": "candidates ranked, selected and judged on the held-out half",
+                "crossfit": "candidates ranked and selected on each half in turn; the effect "
+                            "put forward judged on the whole window, each half predicted by "
+                            "the fit on the other (judge.tested)"}[settings.select_on]}
 
 
 def inputs_record(w: Window) -> dict:
@@ -492,18 +595,27 @@ def inputs_record(w: Window) -> dict:
 
 
 # ----------------------------------------------------------------- the diagnosis
-def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = True,
-             source=None) -> Diagnosis:
-    """Diagnose one context (see the module doc): where, which, how far."""
-    chosen = E.names(list(settings.effects) or "all")
-    measured = grounding.measured_effects(ctx)  # the log measured them: inputs, not effects
-    chosen = [n for n in chosen if n not in measured]
-    settings = replace(settings, effects=tuple(chosen))
+@dataclass
+class Direction:
+    """Stages 2–5 of one window in one direction: selected on its scoring half, judged on its
+    held-out half (the window's own halves, or swapped when cross-fitting)."""
+
+    w: Window
+    judged: list
+    family: nulltest.MaxT | None
+    choice: Choice
+    proposal: tuple
+    identified: list
+    judgement: Judgement
+
+
+def propose_and_judge(ctx: Context, settings: Settings, progress: bool, source=None
+                      ) -> Direction:
+    """Candidates, first choice, forward selection, identifiability and the held-out judge of
+    one window, selecting on its scoring half (``settings.select_on`` ``scoring`` or
+    ``heldout``)."""
     w = prepare(ctx, settings, source)
-    fr = w.frame
-    gap_map = cells.cell_table(fr, w.sim0, fr.rows("all"), n_boot=settings.n_boot,
-                               seed=settings.seed, level=settings.level)
-    judged, family = fit_candidates(w, chosen, settings, progress)
+    judged, family = fit_candidates(w, list(settings.effects), settings, progress)
     choice = first_choice(w, judged, settings, progress)
     proposal = forward_selection(w, judged, choice, settings, progress)
     identified = (identifiability(w, choice.lead, judged, set(proposal[0]), settings,
@@ -512,11 +624,34 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     judgement = heldout_judge(w, choice, judged, proposal,
                               [a["effect"] for a in identified if a["alias"]], settings,
                               progress)
+    return Direction(w, judged, family, choice, proposal, identified, judgement)
+
+
+def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = True,
+             source=None) -> Diagnosis:
+    """Diagnose one context (see the module doc): where, which, how far."""
+    chosen = E.names(list(settings.effects) or "all")
+    measured = grounding.measured_effects(ctx)  # the log measured them: inputs, not effects
+    chosen = [n for n in chosen if n not in measured]
+    settings = replace(settings, effects=tuple(chosen))
+    if settings.select_on == "crossfit":
+        inner = replace(settings, select_on="scoring")
+        d = propose_and_judge(ctx, inner, progress, source)
+        mirror = propose_and_judge(ctx.with_meta(halves=cells.MIRRORED), inner, progress,
+                                   source)
+        judgement = crossfit_judge(d, mirror, inner, progress)
+    else:
+        inner = settings
+        d = propose_and_judge(ctx, settings, progress, source)
+        judgement = d.judgement
+    w, judged, family, choice = d.w, d.judged, d.family, d.choice
+    fr = w.frame
     selected, sim, lead = judgement.selected, judgement.sim, judgement.lead
+    identified = d.identified
     if lead is None:
         identified = []
     elif lead is not choice.lead:
-        identified = identifiability(w, lead, judged, set(selected), settings)
+        identified = identifiability(w, lead, judged, set(selected), inner)
     if judgement.family is not None:
         family = judgement.family
         for c in judged:
@@ -524,12 +659,17 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     for c in judged:
         c.supported = c.effect in selected
     support = choice.support
-    if proposal[0] and not selected:
+    ambiguous = choice.ambiguous
+    if settings.select_on == "crossfit":
+        support, ambiguous = judgement.record["support"], judgement.record["ambiguous"]
+    elif d.proposal[0] and not selected:
         support = (f"proposed by the scoring half ({support}), not confirmed by the held-out "
                    "half (judge.confirmed false)")
     j_after = cells.objective(fr, sim, "heldout")["J"]
     channels = cells.decomposition(fr, w.sim0, fr.rows("all")).to_dict("records")
     tracking = input_tracking(ctx, w.base)
+    gap_map = cells.cell_table(fr, w.sim0, fr.rows("all"), n_boot=settings.n_boot,
+                               seed=settings.seed, level=settings.level)
     return Diagnosis(
         context=ctx.id,
         window={"start": str(fr.time[0]), "end": str(fr.time[-1]),
@@ -539,11 +679,11 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         channels=channels,
         input_tracking=tracking,
         noise=_noise_record(w, family, settings),
-        candidates=candidate_rows(w, judged, family, settings),
+        candidates=candidate_rows(w, judged, family, inner),
         selected=[Selected(k, v, E.get(k).units, E.get(k).at_bound(v))
                   for k, v in selected.items()],
         support=support, tie_break=choice.tie,
-        verdict=verdict(w, gap_map, selected, j_after, identified, choice.ambiguous, settings,
+        verdict=verdict(w, gap_map, selected, j_after, identified, ambiguous, inner,
                         channels, tracking),
         identifiability=identified,
         heldout_J={"before": w.j_before, "after": j_after},

@@ -56,7 +56,7 @@ from glaudit.data import grounding
 from glaudit.data.contract import Context
 from glaudit.gap import cells
 from glaudit.gap import effects as E
-from glaudit.gap.fitting import _split as split_effects
+from glaudit.gap.fitting import split_effects
 from glaudit.gap.settings import Settings
 from glaudit.gap.window import prepare
 

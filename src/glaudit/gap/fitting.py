@@ -64,7 +64,9 @@ def fingerprint(ctx: Context) -> str:
     return h.hexdigest()[:16]
 
 
-def _split(values: dict) -> tuple[dict, dict]:
+def split_effects(values: dict) -> tuple[dict, dict]:
+    """``values`` (effect -> magnitude) split into model effects (integrated by the replay)
+    and sensor effects (applied to its states)."""
     model = {k: v for k, v in values.items() if E.get(k).kind == "model"}
     return model, {k: v for k, v in values.items() if k not in model}
 
@@ -72,7 +74,7 @@ def _split(values: dict) -> tuple[dict, dict]:
 def evaluate(ctx: Context, fp: str, values: dict) -> replay.ReplayResult:
     """Replay with effects at magnitudes; model effects are integrated once per distinct set
     (cached in the process), sensor effects applied to that replay's states."""
-    model, sensor = _split(values)
+    model, sensor = split_effects(values)
     key = (fp, tuple(sorted(model.items())))
     raw = _RAW.get(key)
     if raw is None:

@@ -17,8 +17,11 @@ candidate's family-wise p is the share of draws whose T reaches the log's shrink
 candidate (single-step max-T, with the +1 of a Monte Carlo p). When the diagnosis ranks and
 selects on the scoring half (``Settings.select_on``), the held-out half tests only the one
 candidate it chose, and the test follows that procedure instead (``p_selected``): in each draw
-the candidate of least scoring J is the one chosen, and its held-out shrinkage is T. Under the
-null either holds the
+the candidate of least scoring J is the one chosen, and its held-out shrinkage is T. When it
+cross-fits (``crossfit``) the statistic is the chosen candidate's shrinkage of the whole
+window's J with each half predicted by its grid fit on the other (``p_crossfit``): each half
+chooses the candidate of least J there, and T is the larger of the two choices' cross-fitted
+shrinkages. Under the null each holds the
 chance that any candidate gets p ≤ α to α, up to Monte Carlo error, with any number of
 held-out blocks: the draws carry the noise's autocorrelation, which a bootstrap of six 6-hour
 blocks cannot (the Bonferroni-bootstrap bound this replaced gave a null twin, development_4
@@ -86,6 +89,8 @@ class MaxT:
     draws: int
     phi: float
     p_selected: dict | None = None  # per candidate: p when it is the one the scoring half chose
+    p_crossfit: dict | None = None  # per candidate: p of its cross-fitted shrinkage
+    crossfit_shrinkage: dict | None = None  # per candidate: the log's, grid-fitted
 
 
 def _j(parts: list) -> np.ndarray:
@@ -112,6 +117,7 @@ def max_t(fr: cells.Frame, sim0: dict, grids: dict, sd: dict, *, draws: int, see
     null = {"scoring": [], "heldout": []}   # per half and channel: (sse, count) of each row
     log = {"scoring": [], "heldout": []}
     null0, log0 = [], []                     # held out, before any effect
+    null0s, log0s = [], []                   # scoring, before any effect
     for c in cells.J_CHANNELS:
         base = fr.valid[c] & np.isfinite(sim0[c])
         delta = np.zeros((len(rows), n))
@@ -135,9 +141,8 @@ def max_t(fr: cells.Frame, sim0: dict, grids: dict, sd: dict, *, draws: int, see
             sse[:, bad], sse_log[bad] = np.inf, np.inf
             null[half].append((sse, cnt))
             log[half].append((sse_log, cnt))
-            if half == "heldout":
-                null0.append((ee, cnt))
-                log0.append((rr, cnt))
+            (null0 if half == "heldout" else null0s).append((ee, cnt))
+            (log0 if half == "heldout" else log0s).append((rr, cnt))
     js, jh, jh0 = _j(null["scoring"]), _j(null["heldout"]), _j(null0)
     js_log, jh_log, jh0_log = _j(log["scoring"]), _j(log["heldout"]), _j(log0)
     s_null = np.empty((draws, len(names)))
@@ -157,6 +162,57 @@ def max_t(fr: cells.Frame, sim0: dict, grids: dict, sd: dict, *, draws: int, see
     chosen = s_null[np.arange(draws), np.argmin(j_fit, axis=1)]
     p_sel = {name: float((1 + np.count_nonzero(chosen >= s_log[k])) / (draws + 1))
              for k, name in enumerate(names)}
+    cf_null, cf_log, p_cf = _crossfit(names, owner, null, log, (null0, null0s),
+                                      (log0, log0s), js, jh, js_log, jh_log, draws)
     return MaxT(shrinkage={name: float(s_log[k]) for k, name in enumerate(names)}, p=p,
                 critical=float(np.quantile(top, 1.0 - alpha)), draws=draws, phi=phi,
-                p_selected=p_sel)
+                p_selected=p_sel, p_crossfit=p_cf,
+                crossfit_shrinkage={name: float(cf_log[k]) for k, name in enumerate(names)})
+
+
+def _pooled_j(after_h: list, after_s: list, cols=None) -> np.ndarray:
+    """J over the whole window from per-channel (sse, count) of the two halves; ``cols``
+    picks, per half, one column of each sse (per draw when 2-d)."""
+    total = 0.0
+    for c, (sh, nh), (ss, ns) in zip(cells.J_CHANNELS, after_h, after_s):
+        if cols is not None:
+            sh, ss = _take(sh, cols[0]), _take(ss, cols[1])
+        n = nh + ns
+        if n > 0:
+            total = total + np.sqrt(np.maximum(sh + ss, 0.0) / n) / cells.SCALES[c]
+    return total
+
+
+def _take(sse: np.ndarray, col) -> np.ndarray:
+    return sse[np.arange(len(sse)), col] if sse.ndim == 2 else sse[col]
+
+
+def _crossfit(names, owner, null, log, null0, log0, js, jh, js_log, jh_log, draws):
+    """The cross-fitted statistic (``select_on`` ``crossfit``): each candidate's shrinkage of
+    the whole window's J with the held-out half predicted by its grid fit on the scoring half
+    and the scoring half by its grid fit on the held-out one, for the log and every draw; and
+    the p of the cross-fitted selection: in each draw each half picks the candidate of least
+    J there, and T is the cross-fitted shrinkage of that pick when the two halves agree, the
+    larger of the two picks' otherwise."""
+    k_n = len(names)
+    cf_null, cf_log = np.empty((draws, k_n)), np.empty(k_n)
+    j0_null = _pooled_j(null0[0], null0[1])
+    j0_log = _pooled_j(log0[0], log0[1])
+    best_s, best_h = np.empty((draws, k_n)), np.empty((draws, k_n))
+    for k in range(k_n):
+        idx = np.flatnonzero(owner == k)
+        pick_s = idx[np.argmin(js[:, idx], axis=1)]     # fitted on the scoring half
+        pick_h = idx[np.argmin(jh[:, idx], axis=1)]     # fitted on the held-out half
+        cf_null[:, k] = 1.0 - _pooled_j(null["heldout"], null["scoring"],
+                                        (pick_s, pick_h)) / j0_null
+        cf_log[k] = 1.0 - _pooled_j(log["heldout"], log["scoring"],
+                                    (idx[np.argmin(js_log[idx])],
+                                     idx[np.argmin(jh_log[idx])])) / j0_log
+        best_s[:, k] = js[np.arange(draws), pick_s]
+        best_h[:, k] = jh[np.arange(draws), pick_h]
+    rows = np.arange(draws)
+    k_s, k_h = np.argmin(best_s, axis=1), np.argmin(best_h, axis=1)
+    stat = np.maximum(cf_null[rows, k_s], cf_null[rows, k_h])  # equal where the two agree
+    p = {name: float((1 + np.count_nonzero(stat >= cf_log[k])) / (draws + 1))
+         for k, name in enumerate(names)}
+    return cf_null, cf_log, p

@@ -10,8 +10,10 @@ from glaudit.errors import ConfigError
 #: Where the diagnosis ranks and selects its candidates. ``scoring``: on the half it fits on,
 #: so that the held-out half only judges what was selected (:mod:`glaudit.gap.diagnose`);
 #: ``heldout``: ranked, selected and judged on the held-out half (the engine before issue 34,
-#: kept to compare the two on the benchmark's twins).
-SELECT_ON = ("scoring", "heldout")
+#: kept to compare the two on the benchmark's twins); ``crossfit``: both ways (selected on the
+#: scoring half and judged on the held-out one, and the reverse), an effect named on its
+#: cross-fitted shrinkage over the whole window (:func:`glaudit.gap.diagnose.crossfit_judge`).
+SELECT_ON = ("scoring", "heldout", "crossfit")
 
 
 @dataclass(frozen=True)
@@ -37,7 +39,8 @@ class Settings:
     pool: int = 4                 # candidates tried at each forward step
     min_half_hours: int = 12      # valid hourly rows per half and channel
     select_on: str = "scoring"    # where candidates are ranked and selected: "scoring" (the
-    #                               held-out half only judges) or "heldout" (engine <= 2026-12)
+    #                               held-out half only judges), "heldout" (engine <= 2026-12)
+    #                               or "crossfit" (both ways, judged out of fold)
     n_jobs: int | None = None     # how, not what: left out of :meth:`identity`
 
     def __post_init__(self):
