@@ -636,8 +636,11 @@ def pooled(rows_by_split: dict[str, list[dict]], settings: Settings) -> pd.DataF
                     "null_false_positives": s["null_false_positives"],
                     "null_cases": s["null_cases"], "ool_attributed": s["ool_attributed"],
                     "ool_cases": s["ool_cases"],
-                    "role": "reported (unseen when the engine was fixed)"
-                    if split == "reported" else "development"})
+                    "role": ("development" if split != "reported" else
+                             "reported (unseen when the engine was fixed)"
+                             if settings.select_on == "scoring" else
+                             "reported for the scoring engine (its results were read before "
+                             "this engine was designed)")})
     counts = ["observable_cases", "top1_hits", "top1_strict_hits", "above_noise_cases",
               "above_noise_hits", "null_false_positives", "null_cases", "ool_attributed",
               "ool_cases"]
@@ -832,16 +835,20 @@ def pool_main(a, settings: Settings) -> None:
         raise SystemExit(f"no split has all its cases cached under {a.cache} for the current "
                          "engine; run --split NAME first")
     table, hist = pooled(by_split, settings), history()
+    other = settings.select_on != "scoring"   # another engine's pool, never the headline
     if not a.no_artifacts:
         from glaudit.reproduce import Artifacts
 
         art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper")
-        art.table(table, "gap:benchmark_pooled", "gap_benchmark_pooled",
-                  caption="Observable top-1 of every split run with the current engine and "
-                          "their pool, with Wilson 95 % CIs")
-        art.table(hist, "gap:benchmark_pooled", "gap_benchmark_history",
-                  caption="Each split's results while it was the reported split, read from "
-                          "the tables committed then")
+        suffix = f"_{settings.select_on}" if other else ""
+        art.table(table, f"gap:benchmark_pooled{suffix}", f"gap_benchmark_pooled{suffix}",
+                  caption="Observable top-1 of every split run with the current engine"
+                          + (f" under select_on {settings.select_on}" if other else "")
+                          + " and their pool, with Wilson 95 % CIs")
+        if not other:
+            art.table(hist, "gap:benchmark_pooled", "gap_benchmark_history",
+                      caption="Each split's results while it was the reported split, read "
+                              "from the tables committed then")
     print(hist.to_string(index=False))
     print(table.to_string(index=False))
     first = hist.iloc[-1]

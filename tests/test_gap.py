@@ -646,6 +646,23 @@ def test_the_engine_comparison_pairs_the_committed_twins_case_by_case():
     assert (out.observable_cases == pooled.loc["development_9", "observable_cases"]).all()
 
 
+def test_another_engines_pool_says_the_reported_split_was_seen():
+    """Pooled under select_on crossfit, the reported split is not called unseen: its results
+    under the scoring engine were read before the cross-fit was designed."""
+    from dataclasses import replace
+
+    from glaudit import paths
+    from glaudit.gap.settings import Settings
+
+    B = _benchmark()
+    rows = B.current_rows(paths.ROOT / "runs" / "gap_benchmark", Settings())
+    mine = B.pooled(rows, Settings()).set_index("split")
+    other = B.pooled(rows, replace(Settings(), select_on="crossfit")).set_index("split")
+    assert mine.loc["reported", "role"].startswith("reported (unseen")
+    assert "were read before" in other.loc["reported", "role"]
+    assert (other.drop(columns="role") == mine.drop(columns="role")).all().all()
+
+
 def test_prune_removes_only_the_rows_no_current_case_can_hit(tmp_path):
     from glaudit.gap.settings import Settings
 
