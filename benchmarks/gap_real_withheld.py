@@ -36,6 +36,13 @@ first set's results (:data:`EXTRA_WINDOWS`, at 0.3 only).
 
     GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_real_withheld.py
 
+With ``--closure`` it also asks, of every case whose window logs daily energy, what the energy
+closure becomes when the replay carries each candidate at its fitted magnitude
+(:mod:`glaudit.gap.studies.closure`; table ``gap_real_withheld_closure``, artifact
+``gap:real_withheld_closure``): does the compensating effect close a closure the withheld
+input opened, and does any other candidate. It reads the cached diagnoses and replays; the
+engine's verdicts are unchanged.
+
 Last lines: ``real-withheld top-1:`` and ``magnitude within 20 %:``.
 """
 from __future__ import annotations
@@ -56,6 +63,7 @@ from glaudit.gap import effects as E
 from glaudit.gap.diagnose import Settings, diagnose
 from glaudit.gap.fitting import evaluate, fingerprint
 from glaudit.gap.record import Diagnosis
+from glaudit.gap.studies import closure as C
 from glaudit.gap.studies import season as S
 from glaudit.safeio import atomic_write_text
 from glaudit.stats import wilson_ci
@@ -112,6 +120,21 @@ def heldout_j(ctx: Context, values: dict) -> float:
     return cells.objective(fr, cells.simulated(res.hourly), "heldout")["J"] if res.ok else np.nan
 
 
+def cached_diagnosis(w: Context, cid: str, kind: str, factor: float, settings: Settings,
+                     cache: Path) -> Diagnosis:
+    """The withheld window's diagnosis, from ``cache`` or computed and cached there."""
+    config = {"case": [cid, kind, factor], "data": fingerprint(w),
+              "settings": settings.identity(),
+              "code": provenance.code_fingerprint(S.ENGINE)}
+    target = cache / f"{runcache.key(config)}.json"
+    if target.is_file():
+        return Diagnosis.from_json(json.loads(target.read_text()), str(target))
+    diag = diagnose(w, settings, progress=False)
+    cache.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(target, json.dumps(diag.to_json()) + "\n")
+    return diag
+
+
 def run_case(cid: str, kind: str, factor: float, store, settings: Settings, cache: Path) -> dict:
     ctx = S.season_context(store, cid)
     intact = S.diagnose_window(ctx, settings)   # the season study's, from runs/diagnoses/
@@ -123,16 +146,7 @@ def run_case(cid: str, kind: str, factor: float, store, settings: Settings, cach
         return {**row, "skipped": why}
     same = fingerprint(withheld(ctx, kind, 1.0)) == fingerprint(ctx)
     w = withheld(ctx, kind, factor)
-    config = {"case": [cid, kind, factor], "data": fingerprint(w),
-              "settings": settings.identity(),
-              "code": provenance.code_fingerprint(S.ENGINE)}
-    target = cache / f"{runcache.key(config)}.json"
-    if target.is_file():
-        diag = Diagnosis.from_json(json.loads(target.read_text()))
-    else:
-        diag = diagnose(w, settings, progress=False)
-        cache.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(target, json.dumps(diag.to_json()) + "\n")
+    diag = cached_diagnosis(w, cid, kind, factor, settings, cache)
     base = intact.selected_values
     e = E.get(effect)
     before, after = intact.candidate(effect), diag.candidate(effect)
@@ -159,6 +173,57 @@ def run_case(cid: str, kind: str, factor: float, store, settings: Settings, cach
             "withheld_rank": after.rank, "withheld_shrinkage": after.heldout_shrinkage,
             "withheld_heldout_J_after": diag.heldout_J["after"],
             "intact_heldout_J_after": intact.heldout_J["after"]}
+
+
+def closure_case(cid: str, kind: str, factor: float, store, settings: Settings,
+                 cache: Path) -> list[dict]:
+    """The energy closure of one case's withheld window under each of its candidates
+    (:func:`glaudit.gap.studies.closure.window_closure`), one row per replay and logged
+    input, with the case's verdict and whether the compensating effect is among the
+    candidates that close what the default replay leaves open."""
+    ctx = S.season_context(store, cid)
+    if applies(ctx, kind):
+        return []
+    w = withheld(ctx, kind, factor)
+    diag = cached_diagnosis(w, cid, kind, factor, settings, cache)
+    table = C.window_closure(w, diag)
+    if table.empty:
+        return []
+    closing = C.closing_effects(table)
+    effect = KINDS[kind][1]
+    case = {"context": cid, "kind": kind, "factor": factor, "compensating_effect": effect,
+            "withheld_verdict": diag.verdict.effect,
+            "input_problems": ";".join(diag.verdict.input_problems),
+            "closing_effects": ";".join(closing),
+            "compensating_closes": effect in closing,
+            "only_compensating_closes": closing == [effect]}
+    return [{**case, **r} for r in table.to_dict("records")]
+
+
+def summarise_closure(df: pd.DataFrame) -> pd.DataFrame:
+    """Per case whose withheld window fails its closure (the engine's ``input_problem``):
+    the default and compensating errors of each failing input, and which candidates close."""
+    if df.empty:
+        return pd.DataFrame()
+    out = []
+    for (cid, kind, factor), g in df.groupby(["context", "kind", "factor"], sort=False):
+        failing = g[(g.replay == C.DEFAULT) & ~g.closure_ok.astype(bool)]
+        for inp in failing.input:
+            comp = g[(g.effect == g.compensating_effect.iloc[0]) & (g.input == inp)
+                     & g.replay.str.startswith("candidate")]
+            sel = g[(g.replay == C.SELECTED) & (g.input == inp)]
+            out.append({"context": cid, "kind": kind, "factor": factor, "input": inp,
+                        "withheld_verdict": g.withheld_verdict.iloc[0],
+                        "default_error": float(failing[failing.input == inp]
+                                               .relative_error.iloc[0]),
+                        "selected_error": float(sel.relative_error.iloc[0])
+                        if len(sel) else np.nan,
+                        "compensating_error": float(comp.relative_error.iloc[0])
+                        if len(comp) else np.nan,
+                        "closing_effects": g.closing_effects.iloc[0],
+                        "compensating_closes": bool(g.compensating_closes.iloc[0]),
+                        "only_compensating_closes": bool(g.only_compensating_closes.iloc[0])})
+    return pd.DataFrame(out)
 
 
 def summarise(df: pd.DataFrame) -> pd.DataFrame:
@@ -188,6 +253,9 @@ def main() -> None:
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--cache", default=str(paths.run_cache_dir() / "gap_real_withheld"))
     ap.add_argument("--no-artifacts", action="store_true")
+    ap.add_argument("--closure", action="store_true",
+                    help="also tabulate the energy closure of every candidate "
+                         "(gap_real_withheld_closure)")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs)
     store = open_store()
@@ -205,6 +273,18 @@ def main() -> None:
                   caption="Real windows with a known part of one logged input withheld")
         art.table(summary, "gap:real_withheld", "gap_real_withheld_summary",
                   caption="Withheld inputs on real logs: top-1 and magnitude, with Wilson CIs")
+    if a.closure:
+        closure = pd.DataFrame([r for c, k, f in tqdm(todo, desc="energy closure")
+                                for r in closure_case(c, k, f, store, settings, Path(a.cache))])
+        failed = summarise_closure(closure)
+        if not a.no_artifacts:
+            art.table(closure, "gap:real_withheld_closure", "gap_real_withheld_closure",
+                      caption="Energy closure of the withheld windows under each candidate at "
+                              "its fitted magnitude")
+            art.table(failed, "gap:real_withheld_closure", "gap_real_withheld_closure_failed",
+                      caption="Withheld windows whose default replay fails its energy "
+                              "closure: which candidates close it")
+        print(failed.to_string(index=False))
     cols = ["context", "kind", "factor", "skipped", "withheld_selected", "heldout_J_moved",
             "J_noise", "top1", "magnitude_ratio"]
     print(df[[c for c in cols if c in df]].to_string(index=False))
