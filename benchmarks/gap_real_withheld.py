@@ -63,6 +63,7 @@ from glaudit.gap import effects as E
 from glaudit.gap.diagnose import Settings, diagnose
 from glaudit.gap.fitting import evaluate, fingerprint
 from glaudit.gap.record import Diagnosis
+from glaudit.gap.settings import SELECT_ON
 from glaudit.gap.studies import closure as C
 from glaudit.gap.studies import season as S
 from glaudit.safeio import atomic_write_text
@@ -135,9 +136,17 @@ def cached_diagnosis(w: Context, cid: str, kind: str, factor: float, settings: S
     return diag
 
 
+def intact_diagnosis(ctx: Context, settings: Settings, cache: Path) -> Diagnosis:
+    """The intact window's diagnosis: the season study's (``runs/diagnoses/``, the default
+    engine), or under another engine cached beside the withheld cases (``<cache>/intact/``)."""
+    if settings.select_on == Settings().select_on:
+        return S.diagnose_window(ctx, settings)
+    return S.diagnose_window(ctx, settings, cache=cache / "intact")
+
+
 def run_case(cid: str, kind: str, factor: float, store, settings: Settings, cache: Path) -> dict:
     ctx = S.season_context(store, cid)
-    intact = S.diagnose_window(ctx, settings)   # the season study's, from runs/diagnoses/
+    intact = intact_diagnosis(ctx, settings, cache)
     effect = KINDS[kind][1]
     row = {"context": cid, "source": cid.split("/")[0], "kind": kind, "factor": factor,
            "compensating_effect": effect}
@@ -253,11 +262,16 @@ def main() -> None:
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--cache", default=str(paths.run_cache_dir() / "gap_real_withheld"))
     ap.add_argument("--no-artifacts", action="store_true")
+    ap.add_argument("--select-on", choices=list(SELECT_ON), default=Settings().select_on,
+                    help="the engine (Settings.select_on); another than the default writes "
+                         "gap_real_withheld_<engine> tables")
     ap.add_argument("--closure", action="store_true",
                     help="also tabulate the energy closure of every candidate "
                          "(gap_real_withheld_closure)")
     a = ap.parse_args()
-    settings = Settings(n_jobs=a.n_jobs)
+    settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on)
+    other = a.select_on != Settings().select_on
+    suffix, label = (f"_{a.select_on}", f" (select_on {a.select_on})") if other else ("", "")
     store = open_store()
     todo = [(c, k, f) for f in FACTORS for c in WINDOWS for k in KINDS] + \
         [(c, k, f) for f in EXTRA_FACTORS for c in EXTRA_WINDOWS for k in KINDS]
@@ -269,21 +283,24 @@ def main() -> None:
         from glaudit.reproduce import Artifacts
 
         art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_real_withheld.py", "paper")
-        art.table(df, "gap:real_withheld", "gap_real_withheld",
-                  caption="Real windows with a known part of one logged input withheld")
-        art.table(summary, "gap:real_withheld", "gap_real_withheld_summary",
-                  caption="Withheld inputs on real logs: top-1 and magnitude, with Wilson CIs")
+        art.table(df, f"gap:real_withheld{suffix}", f"gap_real_withheld{suffix}",
+                  caption="Real windows with a known part of one logged input withheld" + label)
+        art.table(summary, f"gap:real_withheld{suffix}", f"gap_real_withheld{suffix}_summary",
+                  caption="Withheld inputs on real logs: top-1 and magnitude, with Wilson CIs"
+                          + label)
     if a.closure:
         closure = pd.DataFrame([r for c, k, f in tqdm(todo, desc="energy closure")
                                 for r in closure_case(c, k, f, store, settings, Path(a.cache))])
         failed = summarise_closure(closure)
         if not a.no_artifacts:
-            art.table(closure, "gap:real_withheld_closure", "gap_real_withheld_closure",
+            art.table(closure, f"gap:real_withheld_closure{suffix}",
+                      f"gap_real_withheld_closure{suffix}",
                       caption="Energy closure of the withheld windows under each candidate at "
-                              "its fitted magnitude")
-            art.table(failed, "gap:real_withheld_closure", "gap_real_withheld_closure_failed",
+                              "its fitted magnitude" + label)
+            art.table(failed, f"gap:real_withheld_closure{suffix}",
+                      f"gap_real_withheld_closure{suffix}_failed",
                       caption="Withheld windows whose default replay fails its energy "
-                              "closure: which candidates close it")
+                              "closure: which candidates close it" + label)
         print(failed.to_string(index=False))
     cols = ["context", "kind", "factor", "skipped", "withheld_selected", "heldout_J_moved",
             "J_noise", "top1", "magnitude_ratio"]
