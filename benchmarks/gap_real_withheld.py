@@ -189,7 +189,9 @@ def closure_case(cid: str, kind: str, factor: float, store, settings: Settings,
     """The energy closure of one case's withheld window under each of its candidates
     (:func:`glaudit.gap.studies.closure.window_closure`), one row per replay and logged
     input, with the case's verdict and whether the compensating effect is among the
-    candidates that close what the default replay leaves open."""
+    candidates that close what the default replay leaves open; beside it the intact window's
+    closure, by default and with the compensating effect at the intact window's fit (what the
+    withheld window's compensating fit restores)."""
     ctx = S.season_context(store, cid)
     if applies(ctx, kind):
         return []
@@ -200,6 +202,11 @@ def closure_case(cid: str, kind: str, factor: float, store, settings: Settings,
         return []
     closing = C.closing_effects(table)
     effect = KINDS[kind][1]
+    fit = intact_diagnosis(ctx, settings, cache).candidate(effect).magnitude
+    intact = C.closure_rows(ctx, {})                 # the intact window, default replay
+    intact_fit = C.closure_rows(ctx, {effect: fit})  # ... with the compensating intact fit
+    table["intact_error"] = table.input.map(intact)
+    table["intact_compensating_error"] = table.input.map(intact_fit)
     case = {"context": cid, "kind": kind, "factor": factor, "compensating_effect": effect,
             "withheld_verdict": diag.verdict.effect,
             "input_problems": ";".join(diag.verdict.input_problems),
@@ -229,6 +236,9 @@ def summarise_closure(df: pd.DataFrame) -> pd.DataFrame:
                         if len(sel) else np.nan,
                         "compensating_error": float(comp.relative_error.iloc[0])
                         if len(comp) else np.nan,
+                        "intact_error": float(g[g.input == inp].intact_error.iloc[0]),
+                        "intact_compensating_error":
+                            float(g[g.input == inp].intact_compensating_error.iloc[0]),
                         "closing_effects": g.closing_effects.iloc[0],
                         "compensating_closes": bool(g.compensating_closes.iloc[0]),
                         "only_compensating_closes": bool(g.only_compensating_closes.iloc[0])})
