@@ -781,7 +781,8 @@ def main() -> None:
 
         aid, name = ARTIFACTS[a.split]
         if a.select_on != "scoring":   # another engine's run never replaces the split's tables
-            aid, name = f"{aid}_{a.select_on}", f"{name}_{a.select_on}"
+            aid, name = (f"gap:benchmark_{a.split}_{a.select_on}",
+                         f"gap_benchmark_{a.split}_{a.select_on}")
         art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper")
         table = pd.DataFrame(rows).assign(
             truth=lambda d: d.truth.map(lambda t: ";".join(f"{k}={v:.4g}" for k, v in t.items())),
