@@ -146,8 +146,11 @@ class Case:
     seed: int = 0
 
     def key(self, settings: Settings) -> str:
-        return runcache.key({"case": asdict(self), "settings": settings.identity(),
-                             "code": code_hash()})
+        """The row's cache name: the case (magnitudes to 10 significant digits, so that the
+        last bit of a machine's log and exp does not rename it), settings and engine code."""
+        case = {**asdict(self), "amplitude": float(f"{self.amplitude:.10g}"),
+                "effects": [[n, float(f"{v:.10g}")] for n, v in self.effects]}
+        return runcache.key({"case": case, "settings": settings.identity(), "code": code_hash()})
 
     @property
     def label(self) -> str:

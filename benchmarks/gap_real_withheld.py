@@ -139,7 +139,7 @@ def cached_diagnosis(w: Context, cid: str, kind: str, factor: float, settings: S
 def intact_diagnosis(ctx: Context, settings: Settings, cache: Path) -> Diagnosis:
     """The intact window's diagnosis: the season study's (``runs/diagnoses/``, the default
     engine), or under another engine cached beside the withheld cases (``<cache>/intact/``)."""
-    if settings.select_on == Settings().select_on:
+    if settings.identity() == Settings(n_jobs=settings.n_jobs).identity():
         return S.diagnose_window(ctx, settings)
     return S.diagnose_window(ctx, settings, cache=cache / "intact")
 
@@ -265,6 +265,20 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def engine_suffix(settings: Settings) -> tuple[str, str]:
+    """The table-name suffix and caption label of an engine other than the default
+    (``_<select_on>`` when it selects elsewhere, ``_energy`` under the energy gate)."""
+    default = Settings()
+    suffix, label = "", []
+    if settings.select_on != default.select_on or settings.energy_gate:
+        suffix = f"_{settings.select_on}"
+        label.append(f"select_on {settings.select_on}")
+    if settings.energy_gate != default.energy_gate:
+        suffix += "_energy" if settings.energy_gate else "_noenergy"
+        label.append("energy gate" if settings.energy_gate else "no energy gate")
+    return suffix, f" ({', '.join(label)})" if label else ""
+
+
 def main() -> None:
     from tqdm import tqdm
 
@@ -278,10 +292,12 @@ def main() -> None:
     ap.add_argument("--closure", action="store_true",
                     help="also tabulate the energy closure of every candidate "
                          "(gap_real_withheld_closure)")
+    ap.add_argument("--energy-gate", action="store_true",
+                    help="the engine with the energy gate (Settings.energy_gate, "
+                         "glaudit.gap.energy); writes gap_real_withheld_<engine>_energy tables")
     a = ap.parse_args()
-    settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on)
-    other = a.select_on != Settings().select_on
-    suffix, label = (f"_{a.select_on}", f" (select_on {a.select_on})") if other else ("", "")
+    settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on, energy_gate=a.energy_gate)
+    suffix, label = engine_suffix(settings)
     store = open_store()
     todo = [(c, k, f) for f in FACTORS for c in WINDOWS for k in KINDS] + \
         [(c, k, f) for f in EXTRA_FACTORS for c in EXTRA_WINDOWS for k in KINDS]

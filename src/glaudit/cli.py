@@ -313,7 +313,7 @@ def cmd_diagnose(a) -> int:
         os.environ[SCHEDULER_ENV] = a.scheduler
     with output_directory(a.out, force=a.force, inputs=inputs, protect=_source(a)) as tmp:
         diag = diagnose(ctx, Settings(effects=chosen, seed=a.seed, n_jobs=a.n_jobs,
-                                       select_on=a.select_on),
+                                       select_on=a.select_on, energy_gate=a.energy_gate),
                         source=source)
         with_discovery(ctx, diag)
         output.write(diag, tmp)
@@ -371,7 +371,27 @@ def print_diagnosis(name: str, diag) -> None:
     if v.ambiguous:
         print(f"  ambiguous: {' or '.join(v.ambiguous)} (the window cannot tell them apart; "
               "neither is supported)")
+    print_energy_gate(diag.energy_gate)
     print_discovery(diag.discovered)
+
+
+def print_energy_gate(g: dict | None) -> None:
+    """The energy gate's lines (nothing when it was off)."""
+    if g is None:
+        return
+    if not g.get("applied"):
+        print(f"  energy gate: {g['note']}")
+        return
+    failing = ", ".join(g["failing"]) or "none"
+    print(f"  energy gate: the default replay fails {failing}; "
+          f"{len(g['closing'])} of {len(g['candidates'])} candidates close every logged input "
+          f"at their fit ({', '.join(g['closing'][:4]) or 'none'}); may lead: "
+          f"{', '.join(g['lead'][:4]) or 'none'}")
+    if g["selection"]:
+        fails = ", ".join(g["selection_fails"])
+        print(f"    the selection ({' + '.join(g['selection'])}) "
+              + (f"still fails {fails}: an input problem" if fails
+                 else "puts in the logged energy"))
 
 
 def print_judge(judge: dict) -> None:
@@ -577,6 +597,10 @@ def _gap_commands(sub) -> None:
                     help="where candidates are ranked and selected: scoring (default; the "
                     "held-out half only judges) or heldout (ranked, selected and judged on the "
                     "held-out half, as before issue 34: optimistic)")
+    dg.add_argument("--energy-gate", action="store_true",
+                    help="a candidate must put in the daily energy the log measured to be "
+                    "selected, and the verdict's input problems are the selection's energy "
+                    "closure (grounded inputs; see glaudit.gap.energy)")
     dg.add_argument("--n-jobs", type=_positive, default=None,
                     help="parallel workers (default: cores)")
     dg.add_argument("--scheduler", metavar="ADDRESS", help="fit candidates on a Dask cluster")

@@ -43,6 +43,12 @@ procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    support test is compared with it (``identifiability``), and those within ``alias_ratio``
    are its aliases (``verdict.aliases``): the verdict names a group, not one effect, when the
    data cannot.
+   *Energy gate* (``energy_gate``, off by default; :mod:`glaudit.gap.energy`): where the log
+   measures daily lamp electricity or heating energy, each candidate is replayed at its fitted
+   magnitude, and only those that close every logged energy (or, when none does, leave none
+   worse than the default replay) may be the first effect or its group; forward selection adds
+   only those that leave no closure worse. The logged energy is a measurement the climate fit
+   never saw. The verdict's input problems are then those of the selection's replay.
 3. **More effects.** Greedy forward selection adds effects (each new one fitted with the
    selected ones, then all refitted by one coordinate sweep) while the selection half's J
    still falls by at least ``min_step_gain`` with a CI excluding zero.
@@ -78,7 +84,7 @@ from glaudit import physics, provenance
 from glaudit.data import grounding
 from glaudit.data.contract import Context
 from glaudit.executor import parallel_map
-from glaudit.gap import cells, nulltest
+from glaudit.gap import cells, energy, nulltest
 from glaudit.gap import crossfit as CF
 from glaudit.gap import effects as E
 from glaudit.gap.fitting import evaluate, fingerprint, fit_task, grid_task
@@ -96,6 +102,8 @@ __all__ = ["Settings", "SolverError", "Diagnosis", "diagnose", "fit_candidates",
 
 NO_SUPPORT = ("no candidate passes (CI includes zero or shrinkage small; within noise, the "
               "family-wise max-T p exceeds family_alpha)")
+NO_ENERGY = ("no candidate, at its fitted magnitude, leaves the logged daily energy closed or "
+             "no worse than the default replay (the energy gate, glaudit.gap.energy)")
 
 
 # ----------------------------------------------------------------- stage 2: candidates
@@ -281,7 +289,8 @@ def _member_tests(w: Window, members: list[Judged], settings: Settings) -> list[
 
 
 def heldout_judge(w: Window, choice: Choice, judged: list[Judged], proposal: tuple,
-                  aliases: list[str], settings: Settings, progress: bool) -> Judgement:
+                  aliases: list[str], settings: Settings, progress: bool,
+                  pool: list[Judged] | None = None) -> Judgement:
     """The held-out half judges what the scoring half proposed (``proposal``: the selection,
     its simulation and steps of :func:`forward_selection`). The first effect's group is the
     first effect and its aliases on the scoring half (the candidates that half cannot tell
@@ -295,7 +304,8 @@ def heldout_judge(w: Window, choice: Choice, judged: list[Judged], proposal: tup
     selected (the proposal and its held-out figures are recorded). Each further step's
     held-out shrinkage, with its CI, is reported (the selection is judged as a whole by the
     verdict's J_after). Selecting on the held-out half (``select_on`` ``heldout``), the half
-    that judges is the one that selected, and the record says so."""
+    that judges is the one that selected, and the record says so. ``pool``: the candidates
+    forward selection may add (all of ``judged`` unless the energy gate narrows them)."""
     selected, sim, steps = proposal
     base = {"selected_on": settings.select_on, "judged_on": "heldout",
             "proposed": list(selected)}
@@ -326,8 +336,8 @@ def heldout_judge(w: Window, choice: Choice, judged: list[Judged], proposal: tup
             lead = None
     if lead is not None and lead is not choice.lead:
         selected, sim, steps = forward_selection(
-            w, judged, Choice(dict(lead.values), lead.sim, lead, choice.support), settings,
-            progress)
+            w, judged if pool is None else pool,
+            Choice(dict(lead.values), lead.sim, lead, choice.support), settings, progress)
     record = {**base, "lead": choice.lead.effect, "group": [m.effect for m in members],
               "members": tests, "test": test, "p_selected": p,
               "named": None if lead is None else lead.effect,
@@ -425,8 +435,8 @@ def crossfit_judge(fwd: "Direction", mirror: "Direction", settings: Settings,
     lead = by_s[name]
     proposal = fwd.proposal
     if not proposal[0] or next(iter(proposal[0])) != name:
-        proposal = forward_selection(w, fwd.judged, Choice(dict(lead.values), lead.sim, lead,
-                                                           why), settings, progress)
+        proposal = forward_selection(w, fwd.pool, Choice(dict(lead.values), lead.sim, lead,
+                                                         why), settings, progress)
     selected, sim, steps = proposal
     return Judgement({**base, "named": name, "confirmed": True,
                       "steps": _step_rows(w, steps, settings), "note": why,
@@ -483,14 +493,14 @@ def beyond_bounds(selected: dict, channels: list[dict]) -> list[dict]:
 
 def verdict(w: Window, gap_map: pd.DataFrame, selected: dict, j_after: float,
             identified: list[dict], ambiguous: list, settings: Settings,
-            channels: list[dict], tracking: list[dict]) -> Verdict:
+            channels: list[dict], problems: list[str]) -> Verdict:
     """The verdict of the selection (:func:`name_verdict`), where the gap lies, how far the
     held-out gap shrinks, what the window cannot tell apart, the selected effects at a bound
-    and the inputs whose energy closure fails."""
+    and the inputs whose energy closure fails (``problems``: the default replay's, or under
+    the energy gate the selection's, :func:`glaudit.gap.energy.selection_problems`)."""
     j_before, j_noise = w.j_before, w.j_noise
     explained = (j_before - j_after) / (j_before - j_noise) if j_before > j_noise else 0.0
     bounded = beyond_bounds(selected, channels)
-    problems = input_problems(tracking)
     return Verdict(name_verdict(selected, w.gap_exceeds_noise, j_after, j_noise, explained,
                                 settings, frozenset(b["effect"] for b in bounded),
                                 tuple(problems)),
@@ -594,6 +604,15 @@ def inputs_record(w: Window) -> dict:
     return out
 
 
+def _gate_record(d: "Direction", selected: dict, problems: list[str]) -> dict:
+    """The energy gate of the window's own direction for ``diagnosis.json``, with what the
+    selection's closure fails (``selection_fails``)."""
+    if d.gate is None:
+        return {"applied": False, "note": "the window logs no daily energy: no gate"}
+    return {"applied": True, **d.gate.record(), "selection": list(selected),
+            "selection_fails": list(problems)}
+
+
 # ----------------------------------------------------------------- the diagnosis
 @dataclass
 class Direction:
@@ -607,24 +626,33 @@ class Direction:
     proposal: tuple
     identified: list
     judgement: Judgement
+    gate: energy.Gate | None = None   # the energy gate (None: off, or no energy logged)
+    pool: list = field(default_factory=list)   # the candidates forward selection may add
 
 
 def propose_and_judge(ctx: Context, settings: Settings, progress: bool, source=None
                       ) -> Direction:
     """Candidates, first choice, forward selection, identifiability and the held-out judge of
     one window, selecting on its scoring half (``settings.select_on`` ``scoring`` or
-    ``heldout``)."""
+    ``heldout``). Under the energy gate (``settings.energy_gate``) only the candidates it
+    lets lead are weighed for the first effect and its group, and only those it lets join
+    are added (:mod:`glaudit.gap.energy`)."""
     w = prepare(ctx, settings, source)
     judged, family = fit_candidates(w, list(settings.effects), settings, progress)
-    choice = first_choice(w, judged, settings, progress)
-    proposal = forward_selection(w, judged, choice, settings, progress)
-    identified = (identifiability(w, choice.lead, judged, set(proposal[0]), settings,
-                                  choice.known if choice.lead is judged[0] else None)
+    g = energy.gate(w.ctx, w.fp, judged, settings.n_jobs, progress) \
+        if settings.energy_gate else None
+    leads = judged if g is None else [c for c in judged if c.effect in g.lead]
+    pool = judged if g is None else [c for c in judged if c.effect in g.join]
+    choice = first_choice(w, leads, settings, progress) if leads else \
+        Choice({}, w.sim0, None, NO_ENERGY)
+    proposal = forward_selection(w, pool, choice, settings, progress)
+    identified = (identifiability(w, choice.lead, leads, set(proposal[0]), settings,
+                                  choice.known if choice.lead is leads[0] else None)
                   if choice.lead is not None else [])
-    judgement = heldout_judge(w, choice, judged, proposal,
+    judgement = heldout_judge(w, choice, leads, proposal,
                               [a["effect"] for a in identified if a["alias"]], settings,
-                              progress)
-    return Direction(w, judged, family, choice, proposal, identified, judgement)
+                              progress, pool)
+    return Direction(w, judged, family, choice, proposal, identified, judgement, g, pool)
 
 
 def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = True,
@@ -645,13 +673,14 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         d = propose_and_judge(ctx, settings, progress, source)
         judgement = d.judgement
     w, judged, family, choice = d.w, d.judged, d.family, d.choice
+    leads = judged if d.gate is None else [c for c in judged if c.effect in d.gate.lead]
     fr = w.frame
     selected, sim, lead = judgement.selected, judgement.sim, judgement.lead
     identified = d.identified
     if lead is None:
         identified = []
     elif lead is not choice.lead:
-        identified = identifiability(w, lead, judged, set(selected), inner)
+        identified = identifiability(w, lead, leads, set(selected), inner)
     if judgement.family is not None:
         family = judgement.family
         for c in judged:
@@ -668,6 +697,9 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
     j_after = cells.objective(fr, sim, "heldout")["J"]
     channels = cells.decomposition(fr, w.sim0, fr.rows("all")).to_dict("records")
     tracking = input_tracking(ctx, w.base)
+    problems = input_problems(tracking)
+    if settings.energy_gate:
+        problems = energy.selection_problems(w.ctx, w.fp, selected, d.gate, problems)
     gap_map = cells.cell_table(fr, w.sim0, fr.rows("all"), n_boot=settings.n_boot,
                                seed=settings.seed, level=settings.level)
     return Diagnosis(
@@ -684,11 +716,12 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                   for k, v in selected.items()],
         support=support, tie_break=choice.tie,
         verdict=verdict(w, gap_map, selected, j_after, identified, ambiguous, inner,
-                        channels, tracking),
+                        channels, problems),
         identifiability=identified,
         heldout_J={"before": w.j_before, "after": j_after},
         shrinkage=_shrinkage_record(w, sim, settings),
         settings=_settings_record(settings),
         solver_failures=int(sum(c.failures for c in judged)),
         judge=judgement.record,
+        energy_gate=_gate_record(d, selected, problems) if settings.energy_gate else None,
         **provenance.record())

@@ -89,6 +89,7 @@ class Diagnosis:
     versions: dict
     judge: dict | None = None       # the held-out half's judgement of the selection
     discovered: dict | None = None  # glaudit.gap.discover: a term outside the library, or why not
+    energy_gate: dict | None = None  # glaudit.gap.energy: what the logged energy lets through
 
     def to_json(self) -> dict:
         """The content of ``diagnosis.json`` (plain types; NaN and infinities as null)."""

@@ -41,6 +41,9 @@ class Settings:
     select_on: str = "scoring"    # where candidates are ranked and selected: "scoring" (the
     #                               held-out half only judges), "heldout" (engine <= 2026-12)
     #                               or "crossfit" (both ways, judged out of fold)
+    energy_gate: bool = False     # a candidate must put in the logged daily energy to lead
+    #                               (glaudit.gap.energy); the verdict's input problems are the
+    #                               selection's energy closure, not the default replay's
     n_jobs: int | None = None     # how, not what: left out of :meth:`identity`
 
     def __post_init__(self):
