@@ -56,6 +56,7 @@ from glaudit.gap import cells
 from glaudit.gap import effects as E
 from glaudit.gap.diagnose import Settings, diagnose
 from glaudit.gap.settings import SELECT_ON
+from glaudit.gap.studies import engines
 from glaudit.gap.twin import make_twin
 from glaudit.safeio import atomic_write_text
 
@@ -100,11 +101,17 @@ SPLITS = {
                            (0.4, 0.8), REPORTED_PAIRS, 29001, "reported"),
     "development_9": Split(("agc2/Reference/d050/impute", "agc4/Trigger/d020/impute"),
                            (0.4, 0.8), REPORTED_PAIRS, 33001, "reported"),
-    # declared with the engine that ranks and selects on the scoring half (issue 34), before
-    # any of its cases ran: windows whose weather no other split uses, heating and CO2 dosing
-    # logged throughout
-    "reported": Split(("agc2/Reference/d065/impute", "agc4/Trigger/d030/impute"),
-                      (0.4, 0.8), REPORTED_PAIRS, 37001, "reported"),
+    # declared as the reported split with the engine that ranks and selects on the scoring
+    # half (issue 34), before any of its cases ran; then read under it and under the
+    # cross-fitted engine
+    "development_10": Split(("agc2/Reference/d065/impute", "agc4/Trigger/d030/impute"),
+                            (0.4, 0.8), REPORTED_PAIRS, 37001, "reported"),
+    # declared with the engine that cross-fits and gates on the logged energy
+    # (glaudit.gap.studies.engines.REPORTED_ENGINE), before any of its cases ran: per facility
+    # the fully logged window (heating and CO2 dosing throughout) farthest in the season from
+    # every earlier split's
+    "reported": Split(("agc2/Reference/d164/impute", "agc4/Trigger/d077/impute"),
+                      (0.4, 0.8), REPORTED_PAIRS, 41001, "reported"),
 }
 #: The artifact id and file stem of each split's tables and figure.
 ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
@@ -117,7 +124,9 @@ ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
              "development_6": ("gap:benchmark_development_6", "gap_benchmark_development_6"),
              "development_7": ("gap:benchmark_development_7", "gap_benchmark_development_7"),
              "development_8": ("gap:benchmark_development_8", "gap_benchmark_development_8"),
-             "development_9": ("gap:benchmark_development_9", "gap_benchmark_development_9")}
+             "development_9": ("gap:benchmark_development_9", "gap_benchmark_development_9"),
+             "development_10": ("gap:benchmark_development_10",
+                                "gap_benchmark_development_10")}
 OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
     "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
                 1.5, 2.0),
@@ -450,8 +459,9 @@ REPORTED_AT = (
      "first report (as the reported split, run at 6b929e6)"),
     ("development_9", "42048e2", "tables/gap_benchmark_summary.csv",
      "first report (as the reported split, run at 2ac4512)"),
-    ("reported", "5d92884", "tables/gap_benchmark_summary.csv",
-     "first report (run at 05bfb51, the engine that selects on the scoring half)"),
+    ("development_10", "5d92884", "tables/gap_benchmark_summary.csv",
+     "first report (as the reported split, run at 05bfb51, the engine that selects on the "
+     "scoring half)"),
 )
 
 
@@ -606,10 +616,13 @@ def current_rows(cache: Path, settings: Settings) -> dict[str, list[dict]]:
 
 def prune_stale(cache: Path, settings: Settings) -> list[Path]:
     """Remove the cached rows under ``cache/<split>/`` that no case of the split can hit with
-    the current engine and ``settings`` (rows of an earlier engine); returns them."""
+    the current code and ``settings`` under any engine (every ``select_on``, with and without
+    the energy gate): rows of an earlier engine's code; returns them."""
     removed = []
+    variants = [replace(settings, select_on=so, energy_gate=g) for so in SELECT_ON
+                for g in (False, True)]
     for split in SPLITS:
-        keep = {c.key(settings) for c in cases(split)}
+        keep = {c.key(v) for c in cases(split) for v in variants}
         folder = cache / split
         stale = sorted(f for f in folder.glob("*.json") if f.stem not in keep) \
             if folder.is_dir() else []
@@ -639,11 +652,7 @@ def pooled(rows_by_split: dict[str, list[dict]], settings: Settings) -> pd.DataF
                     "null_false_positives": s["null_false_positives"],
                     "null_cases": s["null_cases"], "ool_attributed": s["ool_attributed"],
                     "ool_cases": s["ool_cases"],
-                    "role": ("development" if split != "reported" else
-                             "reported (unseen when the engine was fixed)"
-                             if settings.select_on == "scoring" else
-                             "reported for the scoring engine (its results were read before "
-                             "this engine was designed)")})
+                    "role": split_role(split, settings)})
     counts = ["observable_cases", "top1_hits", "top1_strict_hits", "above_noise_cases",
               "above_noise_hits", "null_false_positives", "null_cases", "ool_attributed",
               "ool_cases"]
@@ -665,6 +674,17 @@ def pooled(rows_by_split: dict[str, list[dict]], settings: Settings) -> pd.DataF
                               "above_noise_wilson_low", "above_noise_wilson_high",
                               "null_false_positives", "null_cases", "ool_attributed",
                               "ool_cases"]]
+
+
+def split_role(split: str, settings: Settings) -> str:
+    """What a split is to the engine of ``settings``: the reported split is unseen only by the
+    engine it was declared with (:data:`glaudit.gap.studies.engines.REPORTED_ENGINE`)."""
+    if split != "reported":
+        return "development"
+    if engines.engine_of(settings) == engines.REPORTED_ENGINE:
+        return "reported (unseen when the engine was fixed)"
+    return ("reported for the engine with select_on {select_on} and energy gate "
+            "{energy_gate} (declared for another engine)".format(**engines.REPORTED_ENGINE))
 
 
 def confusion(rows: list[dict]) -> pd.DataFrame:
@@ -725,8 +745,11 @@ def main() -> None:
     ap.add_argument("--prune", action="store_true",
                     help="remove the cached rows no current case can hit (an earlier "
                          "engine's) and stop")
+    ap.add_argument("--energy-gate", action="store_true",
+                    help="the engine with the energy gate (Settings.energy_gate; inert on "
+                         "twins, which log no daily energy, but its own rows)")
     a = ap.parse_args()
-    settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on)
+    settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on, energy_gate=a.energy_gate)
     if a.prune:
         removed = prune_stale(Path(a.cache), settings)
         print(f"removed {len(removed)} stale rows under {a.cache}")
@@ -755,7 +778,7 @@ def main() -> None:
     if a.compare_engines:
         if a.select_on != "crossfit" or a.max_cases is not None:
             raise SystemExit("--compare-engines needs --select-on crossfit and every case")
-        base = replace(settings, select_on="scoring")
+        base = replace(settings, select_on="scoring", energy_gate=False)
         files = [Path(a.cache) / a.split / f"{c.key(base)}.json" for c in todo]
         missing = [f for f in files if not f.is_file()]
         if missing:
@@ -763,12 +786,13 @@ def main() -> None:
                              f"that selects on the scoring half (first: {missing[0]}); run "
                              f"--split {a.split} first")
         cmp = engine_comparison({"scoring": [json.loads(f.read_text()) for f in files],
-                                 "crossfit": rows}, settings)
+                                 engines.suffix(settings)[1:]: rows}, settings)
         if not a.no_artifacts:
             from glaudit.reproduce import Artifacts
 
             Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper").table(
-                cmp, "gap:benchmark_crossfit", f"gap_benchmark_crossfit_{a.split}",
+                cmp, f"gap:benchmark{engines.suffix(settings)}",
+                f"gap_benchmark{engines.suffix(settings)}_{a.split}",
                 caption=f"The {a.split} twins under the engine that selects on the scoring "
                         "half and judges on the held-out one, and under the one that "
                         "cross-fits both ways: top-1, above noise, null and out-of-library, "
@@ -783,9 +807,11 @@ def main() -> None:
         from glaudit.reproduce import Artifacts
 
         aid, name = ARTIFACTS[a.split]
-        if a.select_on != "scoring":   # another engine's run never replaces the split's tables
-            aid, name = (f"gap:benchmark_{a.split}_{a.select_on}",
-                         f"gap_benchmark_{a.split}_{a.select_on}")
+        own = engines.REPORTED_ENGINE if a.split == "reported" else \
+            engines.engine_of(Settings())
+        if engines.engine_of(settings) != own:   # another engine's run never replaces the
+            sfx = engines.suffix(settings) or "_scoring"   # split's own tables
+            aid, name = f"gap:benchmark_{a.split}{sfx}", f"gap_benchmark_{a.split}{sfx}"
         art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper")
         table = pd.DataFrame(rows).assign(
             truth=lambda d: d.truth.map(lambda t: ";".join(f"{k}={v:.4g}" for k, v in t.items())),
@@ -839,15 +865,15 @@ def pool_main(a, settings: Settings) -> None:
         raise SystemExit(f"no split has all its cases cached under {a.cache} for the current "
                          "engine; run --split NAME first")
     table, hist = pooled(by_split, settings), history()
-    other = settings.select_on != "scoring"   # another engine's pool, never the headline
+    other = bool(engines.suffix(settings))   # another engine's pool, never the headline
     if not a.no_artifacts:
         from glaudit.reproduce import Artifacts
 
         art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper")
-        suffix = f"_{settings.select_on}" if other else ""
+        suffix = engines.suffix(settings)
         art.table(table, f"gap:benchmark_pooled{suffix}", f"gap_benchmark_pooled{suffix}",
                   caption="Observable top-1 of every split run with the current engine"
-                          + (f" under select_on {settings.select_on}" if other else "")
+                          + engines.label(settings)
                           + " and their pool, with Wilson 95 % CIs")
         if not other:
             art.table(hist, "gap:benchmark_pooled", "gap_benchmark_history",

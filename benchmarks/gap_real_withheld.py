@@ -65,6 +65,7 @@ from glaudit.gap.fitting import evaluate, fingerprint
 from glaudit.gap.record import Diagnosis
 from glaudit.gap.settings import SELECT_ON
 from glaudit.gap.studies import closure as C
+from glaudit.gap.studies import engines
 from glaudit.gap.studies import season as S
 from glaudit.safeio import atomic_write_text
 from glaudit.stats import wilson_ci
@@ -265,20 +266,6 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def engine_suffix(settings: Settings) -> tuple[str, str]:
-    """The table-name suffix and caption label of an engine other than the default
-    (``_<select_on>`` when it selects elsewhere, ``_energy`` under the energy gate)."""
-    default = Settings()
-    suffix, label = "", []
-    if settings.select_on != default.select_on or settings.energy_gate:
-        suffix = f"_{settings.select_on}"
-        label.append(f"select_on {settings.select_on}")
-    if settings.energy_gate != default.energy_gate:
-        suffix += "_energy" if settings.energy_gate else "_noenergy"
-        label.append("energy gate" if settings.energy_gate else "no energy gate")
-    return suffix, f" ({', '.join(label)})" if label else ""
-
-
 def main() -> None:
     from tqdm import tqdm
 
@@ -297,7 +284,7 @@ def main() -> None:
                          "glaudit.gap.energy); writes gap_real_withheld_<engine>_energy tables")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on, energy_gate=a.energy_gate)
-    suffix, label = engine_suffix(settings)
+    suffix, label = engines.suffix(settings), engines.label(settings)
     store = open_store()
     todo = [(c, k, f) for f in FACTORS for c in WINDOWS for k in KINDS] + \
         [(c, k, f) for f in EXTRA_FACTORS for c in EXTRA_WINDOWS for k in KINDS]

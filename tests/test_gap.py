@@ -646,36 +646,47 @@ def test_the_engine_comparison_pairs_the_committed_twins_case_by_case():
     assert (out.observable_cases == pooled.loc["development_9", "observable_cases"]).all()
 
 
-def test_another_engines_pool_says_the_reported_split_was_seen():
-    """Pooled under select_on crossfit, the reported split is not called unseen: its results
-    under the scoring engine were read before the cross-fit was designed."""
+def test_the_reported_split_is_unseen_only_by_the_engine_it_was_declared_with():
+    """Pooled under any other engine than glaudit.gap.studies.engines.REPORTED_ENGINE (the
+    default scoring engine, cross-fitting without the gate), the reported split is not called
+    unseen; the counts do not depend on the engine named."""
     from dataclasses import replace
 
     from glaudit import paths
     from glaudit.gap.settings import Settings
+    from glaudit.gap.studies import engines
 
     B = _benchmark()
     rows = B.current_rows(paths.ROOT / "runs" / "gap_benchmark", Settings())
-    mine = B.pooled(rows, Settings()).set_index("split")
-    other = B.pooled(rows, replace(Settings(), select_on="crossfit")).set_index("split")
+    assert {"development_9", "development_10"} <= set(rows)
+    rows = {**rows, "reported": rows["development_10"]}
+    declared = engines.with_engine(Settings(), engines.REPORTED_ENGINE)
+    mine = B.pooled(rows, declared).set_index("split")
     assert mine.loc["reported", "role"].startswith("reported (unseen")
-    assert "were read before" in other.loc["reported", "role"]
-    assert (other.drop(columns="role") == mine.drop(columns="role")).all().all()
+    assert mine.loc["development_10", "role"] == "development"
+    for other in (Settings(), replace(Settings(), select_on="crossfit")):
+        theirs = B.pooled(rows, other).set_index("split")
+        assert "declared for another engine" in theirs.loc["reported", "role"]
+        assert (theirs.drop(columns="role") == mine.drop(columns="role")).all().all()
 
 
 def test_prune_removes_only_the_rows_no_current_case_can_hit(tmp_path):
+    from dataclasses import replace
+
     from glaudit.gap.settings import Settings
 
     B = _benchmark()
     settings = Settings()
     current = B.cases("tuning")[0].key(settings)
+    other_engine = B.cases("tuning")[1].key(replace(settings, select_on="crossfit",
+                                                    energy_gate=True))
     folder = tmp_path / "tuning"
     folder.mkdir()
-    for stem in (current, "0123456789abcdef"):
+    for stem in (current, other_engine, "0123456789abcdef"):
         (folder / f"{stem}.json").write_text("{}")
     removed = B.prune_stale(tmp_path, settings)
     assert [p.stem for p in removed] == ["0123456789abcdef"]
-    assert [p.stem for p in folder.iterdir()] == [current]
+    assert sorted(p.stem for p in folder.iterdir()) == sorted([current, other_engine])
     assert B.prune_stale(tmp_path, settings) == []
 
 
