@@ -145,8 +145,19 @@ def intact_diagnosis(ctx: Context, settings: Settings, cache: Path) -> Diagnosis
     return S.diagnose_window(ctx, settings, cache=cache / "intact")
 
 
+_CONTEXTS: dict[str, Context] = {}
+
+
+def season_context(store, cid: str) -> Context:
+    """The season study's context of a window, read once per process (each window serves
+    several cases and the closure study)."""
+    if cid not in _CONTEXTS:
+        _CONTEXTS[cid] = S.season_context(store, cid)
+    return _CONTEXTS[cid]
+
+
 def run_case(cid: str, kind: str, factor: float, store, settings: Settings, cache: Path) -> dict:
-    ctx = S.season_context(store, cid)
+    ctx = season_context(store, cid)
     intact = intact_diagnosis(ctx, settings, cache)
     effect = KINDS[kind][1]
     row = {"context": cid, "source": cid.split("/")[0], "kind": kind, "factor": factor,
@@ -193,7 +204,7 @@ def closure_case(cid: str, kind: str, factor: float, store, settings: Settings,
     candidates that close what the default replay leaves open; beside it the intact window's
     closure, by default and with the compensating effect at the intact window's fit (what the
     withheld window's compensating fit restores)."""
-    ctx = S.season_context(store, cid)
+    ctx = season_context(store, cid)
     if applies(ctx, kind):
         return []
     w = withheld(ctx, kind, factor)

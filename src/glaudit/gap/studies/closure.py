@@ -22,9 +22,10 @@ import numpy as np
 import pandas as pd
 
 from glaudit.data.contract import Context
-from glaudit.gap.fitting import evaluate, fingerprint
+from glaudit.gap.energy import replay_closure
+from glaudit.gap.fitting import fingerprint
 from glaudit.gap.record import Diagnosis
-from glaudit.gap.window import CLOSURE_LIMIT, energy_closure
+from glaudit.gap.window import CLOSURE_LIMIT
 
 #: Replays per window: the default, the selection and every candidate off its default.
 DEFAULT, SELECTED = "default", "selected"
@@ -32,9 +33,9 @@ DEFAULT, SELECTED = "default", "selected"
 
 def closure_rows(ctx: Context, values: dict) -> dict:
     """``input -> relative error`` of the replay of ``ctx`` with effects at ``values``
-    (effect units); empty when the window logs no daily energy or the replay fails."""
-    res = evaluate(ctx, fingerprint(ctx), values)
-    return {r["input"]: r["relative_error"] for r in energy_closure(ctx, res)}
+    (effect units); empty when the window logs no daily energy or the replay fails
+    (:func:`glaudit.gap.energy.replay_closure`, the energy gate's own measure)."""
+    return replay_closure(ctx, fingerprint(ctx), values)
 
 
 def replays(diag: Diagnosis) -> list[tuple[str, str, dict]]:
