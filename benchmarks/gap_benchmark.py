@@ -462,6 +462,8 @@ REPORTED_AT = (
     ("development_10", "5d92884", "tables/gap_benchmark_summary.csv",
      "first report (as the reported split, run at 05bfb51, the engine that selects on the "
      "scoring half)"),
+    ("reported", "09bd405", "tables/gap_benchmark_summary.csv",
+     "first report (run at 14e24ff, the cross-fit with the energy gate)"),
 )
 
 
