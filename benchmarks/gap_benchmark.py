@@ -6,9 +6,12 @@ magnitude and predicts the shrinkage that the true effect at its true magnitude 
 oracle), and how it behaves on null twins and on twins whose effect lies outside the library.
 
 Splits (each fixed before it was run; :data:`SPLITS` holds them): **tuning** (the thresholds
-of ``glaudit.gap.diagnose.Settings`` were set there), **development** … **development_9**
+of ``glaudit.gap.diagnose.Settings`` were set there), **development** … **development_10**
 (each was the reported split once; having been seen, each is development data) and
-**reported**, declared with the current engine before any of its cases ran. How each split
+**reported**, declared with the current default engine (cross-fitted selection with the
+energy gate) before any of its cases ran. A split's own tables are its reporting engine's
+(``glaudit.gap.studies.engines.declared``); another engine's run writes tables with that
+engine's name (``_scoring``, ``_crossfit``, ``_crossfit_energy``). How each split
 came to be, what it showed and what it changed is the benchmark's history page,
 ``benchmarks/README.md``.
 
@@ -729,8 +732,9 @@ def main() -> None:
     ap.add_argument("--split", choices=list(SPLITS), default="reported")
     ap.add_argument("--max-cases", type=int, default=None, help="the first N cases only")
     ap.add_argument("--n-jobs", type=int, default=2)
-    ap.add_argument("--select-on", choices=list(SELECT_ON), default="scoring",
-                    help="where the diagnosis ranks and selects (Settings.select_on)")
+    ap.add_argument("--select-on", choices=list(SELECT_ON), default=Settings().select_on,
+                    help="where the diagnosis ranks and selects (Settings.select_on; default "
+                         "%(default)s)")
     ap.add_argument("--cache", default=str(paths.run_cache_dir() / "gap_benchmark"))
     ap.add_argument("--no-artifacts", action="store_true",
                     help="print only; do not write tables/ and figures/")
@@ -740,16 +744,17 @@ def main() -> None:
     ap.add_argument("--compare-engines", action="store_true",
                     help="with --select-on crossfit: the same twins under the engine that "
                          "selects on the scoring half, from the cache (every case must have "
-                         "run there; gap:benchmark_crossfit)")
+                         "run there; gap:benchmark_crossfit or gap:benchmark_crossfit_energy)")
     ap.add_argument("--pool", action="store_true",
                     help="pool every split whose cases have all run with the current engine "
                          "(no case is run) and tabulate each split's reported history")
     ap.add_argument("--prune", action="store_true",
                     help="remove the cached rows no current case can hit (an earlier "
                          "engine's) and stop")
-    ap.add_argument("--energy-gate", action="store_true",
-                    help="the engine with the energy gate (Settings.energy_gate; inert on "
-                         "twins, which log no daily energy, but its own rows)")
+    ap.add_argument("--energy-gate", action=argparse.BooleanOptionalAction,
+                    default=Settings().energy_gate,
+                    help="the engine with the energy gate (Settings.energy_gate, default on; "
+                         "inert on twins, which log no daily energy, but its own rows)")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on, energy_gate=a.energy_gate)
     if a.prune:
@@ -780,7 +785,7 @@ def main() -> None:
     if a.compare_engines:
         if a.select_on != "crossfit" or a.max_cases is not None:
             raise SystemExit("--compare-engines needs --select-on crossfit and every case")
-        base = replace(settings, select_on="scoring", energy_gate=False)
+        base = engines.with_engine(settings, engines.SCORING_ENGINE)
         files = [Path(a.cache) / a.split / f"{c.key(base)}.json" for c in todo]
         missing = [f for f in files if not f.is_file()]
         if missing:
@@ -788,13 +793,13 @@ def main() -> None:
                              f"that selects on the scoring half (first: {missing[0]}); run "
                              f"--split {a.split} first")
         cmp = engine_comparison({"scoring": [json.loads(f.read_text()) for f in files],
-                                 engines.suffix(settings)[1:]: rows}, settings)
+                                 engines.name(settings)[1:]: rows}, settings)
         if not a.no_artifacts:
             from glaudit.reproduce import Artifacts
 
             Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper").table(
-                cmp, f"gap:benchmark{engines.suffix(settings)}",
-                f"gap_benchmark{engines.suffix(settings)}_{a.split}",
+                cmp, f"gap:benchmark{engines.name(settings)}",
+                f"gap_benchmark{engines.name(settings)}_{a.split}",
                 caption=f"The {a.split} twins under the engine that selects on the scoring "
                         "half and judges on the held-out one, and under the one that "
                         "cross-fits both ways: top-1, above noise, null and out-of-library, "
@@ -809,10 +814,8 @@ def main() -> None:
         from glaudit.reproduce import Artifacts
 
         aid, name = ARTIFACTS[a.split]
-        own = engines.REPORTED_ENGINE if a.split == "reported" else \
-            engines.engine_of(Settings())
-        if engines.engine_of(settings) != own:   # another engine's run never replaces the
-            sfx = engines.suffix(settings) or "_scoring"   # split's own tables
+        if engines.engine_of(settings) != engines.declared(a.split):   # another engine's run
+            sfx = engines.name(settings)                    # never replaces the split's tables
             aid, name = f"gap:benchmark_{a.split}{sfx}", f"gap_benchmark_{a.split}{sfx}"
         art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper")
         table = pd.DataFrame(rows).assign(

@@ -24,9 +24,17 @@ pipeline runs it only where what the selection leaves exceeds ``residual_factor`
 J (column ``asked``), and the summary gives both counts.
 
 The magnitudes were set on the tuning windows (:data:`TUNING`, used while the stage was
-written); the reported windows (:data:`REPORTED`) were declared before any of their cases ran.
-Each case's row is cached under ``runs/gap_discovery/`` (committed) by a hash of the case and
-the source of every package module it runs, so an interrupted run resumes.
+written). Each later split's windows were declared before any of its cases ran, with the engine
+it reports (:data:`DECLARED`): **development** (AGC2 d050, AGC4 d020, AGC1 Sonoma d058), the
+reported split of the engine that selects on the scoring half, and **reported**
+(:data:`REPORTED`), declared with the default engine (cross-fitted selection with the energy
+gate): per edition that runs lamps (AGC1, AGC2, AGC3-exp1, AGC4), the season window with the
+most lamp hours per day (ties: the first in the season table), none used by an earlier
+discovery split. A split's own tables are its declared engine's; another engine's run writes
+tables with that engine's name (``glaudit.gap.studies.engines.name``).
+Each case's row is cached under ``runs/gap_discovery/`` (committed) by a hash of the case, the
+engine's settings and the source of every package module it runs, so an interrupted run
+resumes.
 
     GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_discovery.py
 
@@ -48,6 +56,8 @@ from glaudit.data.contract import load_context
 from glaudit.data.store import open_store
 from glaudit.gap import discover as D
 from glaudit.gap.diagnose import Settings, diagnose
+from glaudit.gap.settings import SELECT_ON
+from glaudit.gap.studies import engines
 from glaudit.gap.twin import make_twin
 from glaudit.safeio import atomic_write_text
 from glaudit.stats import wilson_ci
@@ -57,11 +67,21 @@ KINDS = {"solar_heat": (("heat", "radiation"), 0.1),
          "night_humidifier": (("vapour", "night"), 2e-5),
          "lamp_co2": (("co2", "lamp_power"), 0.004)}
 TUNING = ("agc3-exp1/Reference/d001/impute", "agc2/Reference/d120/impute")
-REPORTED = ("agc2/Reference/d050/impute", "agc4/Trigger/d020/impute",
-            "agc1/Sonoma/d058/impute")
+DEVELOPMENT = ("agc2/Reference/d050/impute", "agc4/Trigger/d020/impute",
+               "agc1/Sonoma/d058/impute")
+REPORTED = ("agc1/Croperators/d113/impute", "agc2/Reference/d015/impute",
+            "agc3-exp1/CVA/d023/impute", "agc4/Trigger/d077/impute")
+WINDOWS = {"tuning": TUNING, "development": DEVELOPMENT, "reported": REPORTED}
 SEEDS_PER_KIND = 2
 NULLS_PER_WINDOW = 2
-FIRST_SEED = {"tuning": 40001, "reported": 41001}
+FIRST_SEED = {"tuning": 40001, "development": 41001, "reported": 42001}
+#: The engine each split reports (its own tables): development was the reported split of the
+#: engine that selects on the scoring half; reported was declared with the default engine.
+DECLARED = {"tuning": engines.SCORING_ENGINE, "development": engines.SCORING_ENGINE,
+            "reported": engines.REPORTED_ENGINE}
+#: The artifact id and file stem of each split's tables.
+ARTIFACTS = {"reported": ("gap:discovery", "gap_discovery"),
+             "development": ("gap:discovery_development", "gap_discovery_development")}
 
 
 @dataclass(frozen=True)
@@ -71,15 +91,18 @@ class Case:
     kind: str           # a KINDS key, or "null"
     seed: int
 
-    def key(self) -> str:
-        return runcache.key({"case": asdict(self), "code": provenance.code_fingerprint(
-            "glaudit.gap.discover", "glaudit.gap.diagnose", "glaudit.gap.twin")})
+    def key(self, settings: Settings) -> str:
+        """The row's cache name: the case, the engine's settings and its code."""
+        return runcache.key({"case": asdict(self), "settings": settings.identity(),
+                             "code": provenance.code_fingerprint(
+                                 "glaudit.gap.discover", "glaudit.gap.diagnose",
+                                 "glaudit.gap.twin")})
 
 
 def cases(split: str) -> list[Case]:
     seed = FIRST_SEED[split]
     out = []
-    for ctx in TUNING if split == "tuning" else REPORTED:
+    for ctx in WINDOWS[split]:
         for kind in [*KINDS, *["null"] * (NULLS_PER_WINDOW // SEEDS_PER_KIND)]:
             for _ in range(SEEDS_PER_KIND):
                 out.append(Case(split, ctx, kind, seed))
@@ -88,7 +111,7 @@ def cases(split: str) -> list[Case]:
 
 
 def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
-    target = cache / f"{case.key()}.json"
+    target = cache / f"{case.key(settings)}.json"
     if target.is_file():
         return json.loads(target.read_text())
     ctx = load_context(store, case.context)
@@ -161,20 +184,35 @@ def main() -> None:
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--cache", default=str(paths.run_cache_dir() / "gap_discovery"))
     ap.add_argument("--no-artifacts", action="store_true")
+    ap.add_argument("--select-on", choices=list(SELECT_ON), default=Settings().select_on,
+                    help="the engine (Settings.select_on, default %(default)s)")
+    ap.add_argument("--energy-gate", action=argparse.BooleanOptionalAction,
+                    default=Settings().energy_gate,
+                    help="the engine with the energy gate (Settings.energy_gate, default on; "
+                         "inert on twins, which log no daily energy)")
     a = ap.parse_args()
-    settings = Settings(n_jobs=a.n_jobs)
+    settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on, energy_gate=a.energy_gate)
     store = open_store()
     rows = [run_case(c, store, settings, Path(a.cache) / a.split)
             for c in tqdm(cases(a.split), desc=f"{a.split} driver twins")]
     summary = summarise(rows)
-    if not a.no_artifacts and a.split == "reported":
+    if not a.no_artifacts and a.split in ARTIFACTS:
         from glaudit.reproduce import Artifacts
 
+        aid, stem = ARTIFACTS[a.split]
+        note = ""
+        if engines.engine_of(settings) != DECLARED[a.split]:   # never replaces the split's own
+            aid, stem = aid + engines.name(settings), stem + engines.name(settings)
+            note = (f" (select_on {settings.select_on}"
+                    + (", energy gate" if settings.energy_gate else "")
+                    + f"; the {a.split} split was declared for another engine)")
         art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_discovery.py", "paper")
-        art.table(pd.DataFrame(rows), "gap:discovery", "gap_discovery",
-                  caption="Discovery of a term outside the library on twins with a known driver")
-        art.table(summary, "gap:discovery", "gap_discovery_summary",
-                  caption="Discovery on driver twins and null twins, with Wilson 95 % CIs")
+        art.table(pd.DataFrame(rows), aid, stem,
+                  caption=f"Discovery of a term outside the library on the {a.split} twins "
+                          "with a known driver" + note)
+        art.table(summary, aid, f"{stem}_summary",
+                  caption=f"Discovery on the {a.split} driver twins and null twins, with "
+                          "Wilson 95 % CIs" + note)
     print(pd.DataFrame(rows)[["context", "kind", "seed", "verdict", "asked", "found", "right",
                               "terms"]].to_string(index=False))
     print(summary.to_string(index=False))

@@ -285,14 +285,17 @@ def main() -> None:
     ap.add_argument("--cache", default=str(paths.run_cache_dir() / "gap_real_withheld"))
     ap.add_argument("--no-artifacts", action="store_true")
     ap.add_argument("--select-on", choices=list(SELECT_ON), default=Settings().select_on,
-                    help="the engine (Settings.select_on); another than the default writes "
-                         "gap_real_withheld_<engine> tables")
+                    help="the engine (Settings.select_on, default %(default)s); another "
+                         "than the default writes gap_real_withheld_<engine> tables "
+                         "(_scoring, _crossfit)")
     ap.add_argument("--closure", action="store_true",
                     help="also tabulate the energy closure of every candidate "
                          "(gap_real_withheld_closure)")
-    ap.add_argument("--energy-gate", action="store_true",
-                    help="the engine with the energy gate (Settings.energy_gate, "
-                         "glaudit.gap.energy); writes gap_real_withheld_<engine>_energy tables")
+    ap.add_argument("--energy-gate", action=argparse.BooleanOptionalAction,
+                    default=Settings().energy_gate,
+                    help="the engine with the energy gate (Settings.energy_gate, default on; "
+                         "glaudit.gap.energy); another engine than the default writes "
+                         "gap_real_withheld_<engine> tables")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on, energy_gate=a.energy_gate)
     suffix, label = engines.suffix(settings), engines.label(settings)

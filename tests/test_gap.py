@@ -158,12 +158,23 @@ def test_diagnosis_is_deterministic_with_a_seed(ctx):
 def test_null_twin_supports_nothing_and_says_the_gap_is_within_noise(tmp_path, capsys):
     twin_dir, out = tmp_path / "twin", tmp_path / "diag"
     assert main(["twin", "--context", CID, "--seed", "11", "--out", str(twin_dir)]) == 0
-    assert main(["diagnose", "--data", str(twin_dir), "--effects",
-                 "sensor_offset_t,sensor_offset_rh,sensor_offset_co2,sensor_lag_co2",
-                 "--out", str(out), "--n-jobs", "2"]) == 0
+    effects = "sensor_offset_t,sensor_offset_rh,sensor_offset_co2,sensor_lag_co2"
+    # the default engine: cross-fitted, under the energy gate (a twin logs no daily energy)
+    assert main(["diagnose", "--data", str(twin_dir), "--effects", effects,
+                 "--out", str(tmp_path / "default"), "--n-jobs", "2"]) == 0
+    printed = capsys.readouterr().out
+    d = json.loads((tmp_path / "default" / "diagnosis.json").read_text())
+    assert d["verdict"]["effect"] == "none" and "verdict none" in printed
+    assert d["judge"]["selected_on"] == "crossfit" and d["settings"]["select_on"] == "crossfit"
+    assert d["energy_gate"]["applied"] is False
+    assert not any(c["supported"] for c in d["candidates"])
+    assert main(["diagnose", "--data", str(twin_dir), "--effects", effects,
+                 "--out", str(out), "--n-jobs", "2", "--select-on", "scoring",
+                 "--no-energy-gate"]) == 0
     printed = capsys.readouterr().out
     d = json.loads((out / "diagnosis.json").read_text())
     assert d["verdict"]["effect"] == "none" and "verdict none" in printed
+    assert d["energy_gate"] is None
     assert not any(c["supported"] for c in d["candidates"])
     assert not d["noise"]["gap_exceeds_noise"]
     # ranked and selected on the scoring half; what it proposed the held-out half rejects
@@ -176,9 +187,9 @@ def test_null_twin_supports_nothing_and_says_the_gap_is_within_noise(tmp_path, c
     # ranked, selected and judged on the held-out half (the engine before issue 34): the
     # family-wise max-T test over the library decides within noise
     legacy = tmp_path / "legacy"
-    assert main(["diagnose", "--data", str(twin_dir), "--effects",
-                 "sensor_offset_t,sensor_offset_rh,sensor_offset_co2,sensor_lag_co2",
-                 "--out", str(legacy), "--n-jobs", "2", "--select-on", "heldout"]) == 0
+    assert main(["diagnose", "--data", str(twin_dir), "--effects", effects,
+                 "--out", str(legacy), "--n-jobs", "2", "--select-on", "heldout",
+                 "--no-energy-gate"]) == 0
     printed = capsys.readouterr().out
     d = json.loads((legacy / "diagnosis.json").read_text())
     top = d["candidates"][0]
@@ -211,7 +222,7 @@ def test_selected_on_the_scoring_half_the_support_test_reads_that_half_only():
     from glaudit.gap.judging import Judged, passes
     from glaudit.gap.settings import Settings
 
-    s = Settings()
+    s = Settings(select_on="scoring", energy_gate=False)
 
     def cand(sel_lo, sel=0.2, held_lo=-0.5):
         return Judged("leakage", {"leakage": 1e-4}, None, 0.1, -0.3, held_lo, 0.3, 0.5, 10, 0,
@@ -340,7 +351,7 @@ def test_selecting_on_the_scoring_half_a_tie_is_cross_fitted_without_the_held_ou
     from glaudit.gap.judging import Judged, cross_fitted
     from glaudit.gap.settings import Settings
 
-    s = Settings(n_jobs=1, n_boot=200)
+    s = Settings(n_jobs=1, n_boot=200, select_on="scoring", energy_gate=False)
     fr = C.frame(ctx, s.block_hours)
     early, late = fr.rows("scoring_early"), fr.rows("scoring_late")
     assert early.any() and late.any() and not (early & late).any()
@@ -648,8 +659,8 @@ def test_the_engine_comparison_pairs_the_committed_twins_case_by_case():
 
 def test_the_reported_split_is_unseen_only_by_the_engine_it_was_declared_with():
     """Pooled under any other engine than glaudit.gap.studies.engines.REPORTED_ENGINE (the
-    default scoring engine, cross-fitting without the gate), the reported split is not called
-    unseen; the counts do not depend on the engine named."""
+    default: selecting on the scoring half, cross-fitting without the gate), the reported split
+    is not called unseen; the counts do not depend on the engine named."""
     from dataclasses import replace
 
     from glaudit import paths
@@ -661,13 +672,34 @@ def test_the_reported_split_is_unseen_only_by_the_engine_it_was_declared_with():
     assert {"development_9", "development_10"} <= set(rows)
     rows = {**rows, "reported": rows["development_10"]}
     declared = engines.with_engine(Settings(), engines.REPORTED_ENGINE)
+    assert engines.engine_of(declared) == engines.engine_of(Settings())
     mine = B.pooled(rows, declared).set_index("split")
     assert mine.loc["reported", "role"].startswith("reported (unseen")
     assert mine.loc["development_10", "role"] == "development"
-    for other in (Settings(), replace(Settings(), select_on="crossfit")):
+    for other in (engines.with_engine(Settings(), engines.SCORING_ENGINE),
+                  replace(Settings(), energy_gate=False)):
         theirs = B.pooled(rows, other).set_index("split")
         assert "declared for another engine" in theirs.loc["reported", "role"]
         assert (theirs.drop(columns="role") == mine.drop(columns="role")).all().all()
+
+
+def test_engine_names_never_let_another_engine_replace_a_splits_own_tables():
+    """The default engine writes the unsuffixed tables; every other engine, and every engine
+    but a split's declared one, writes tables under its own name."""
+    from glaudit.gap.settings import SELECT_ON, Settings
+    from glaudit.gap.studies import engines
+
+    default = Settings()
+    assert engines.suffix(default) == "" and engines.label(default) == ""
+    assert engines.name(default) == "_crossfit_energy"
+    variants = [Settings(select_on=so, energy_gate=g) for so in SELECT_ON for g in (False, True)]
+    assert len({engines.name(v) for v in variants}) == len(variants)
+    for v in variants:
+        assert (engines.suffix(v) == "") == (engines.engine_of(v) == engines.engine_of(default))
+    assert engines.declared("reported") == engines.REPORTED_ENGINE == engines.engine_of(default)
+    assert engines.declared("development_9") == engines.SCORING_ENGINE
+    scoring = engines.with_engine(default, engines.SCORING_ENGINE)
+    assert engines.suffix(scoring) == engines.name(scoring) == "_scoring"
 
 
 def test_prune_removes_only_the_rows_no_current_case_can_hit(tmp_path):
@@ -678,8 +710,8 @@ def test_prune_removes_only_the_rows_no_current_case_can_hit(tmp_path):
     B = _benchmark()
     settings = Settings()
     current = B.cases("tuning")[0].key(settings)
-    other_engine = B.cases("tuning")[1].key(replace(settings, select_on="crossfit",
-                                                    energy_gate=True))
+    other_engine = B.cases("tuning")[1].key(replace(settings, select_on="scoring",
+                                                    energy_gate=False))
     folder = tmp_path / "tuning"
     folder.mkdir()
     for stem in (current, other_engine, "0123456789abcdef"):

@@ -67,9 +67,9 @@ def test_without_a_gate_the_selection_keeps_the_default_replays_problems():
     assert G.selection_problems(None, "", {}, g, [HEAT]) == [HEAT]
 
 
-def test_the_gate_is_off_by_default_and_part_of_the_settings_identity():
-    assert Settings().energy_gate is False
-    assert Settings().identity() != Settings(energy_gate=True).identity()
+def test_the_default_engine_cross_fits_under_the_gate_and_the_gate_is_in_its_identity():
+    assert Settings().energy_gate is True and Settings().select_on == "crossfit"
+    assert Settings().identity() != Settings(energy_gate=False).identity()
 
 
 @pytest.mark.slow

@@ -21,7 +21,7 @@ import sys
 import threading
 
 from glaudit.errors import GlauditError
-from glaudit.gap.settings import SELECT_ON
+from glaudit.gap.settings import SELECT_ON, Settings
 
 
 def _store_args(p: argparse.ArgumentParser) -> None:
@@ -293,7 +293,7 @@ def cmd_diagnose(a) -> int:
     from glaudit.data.grounding import with_inputs
     from glaudit.data.store import open_store
     from glaudit.gap import output
-    from glaudit.gap.diagnose import Settings, diagnose
+    from glaudit.gap.diagnose import diagnose
     from glaudit.gap.discover import with_discovery
     from glaudit.gap.effects import names
     from glaudit.safeio import check_output_directory, output_directory
@@ -593,14 +593,18 @@ def _gap_commands(sub) -> None:
                     "with it) or grounded (the lamp power, both heating circuits and the "
                     "heating energy the log measured; see glaudit.data.grounding)")
     dg.add_argument("--seed", type=_seed, default=0, help="bootstrap seed (0 or more)")
-    dg.add_argument("--select-on", choices=list(SELECT_ON), default="scoring",
-                    help="where candidates are ranked and selected: scoring (default; the "
-                    "held-out half only judges) or heldout (ranked, selected and judged on the "
-                    "held-out half, as before issue 34: optimistic)")
-    dg.add_argument("--energy-gate", action="store_true",
+    dg.add_argument("--select-on", choices=list(SELECT_ON), default=Settings().select_on,
+                    help="where candidates are ranked and selected: crossfit (default; each "
+                    "half selects and the other judges, the effect named on the whole window "
+                    "judged out of fold), scoring (the held-out half only judges) or heldout "
+                    "(ranked, selected and judged on the held-out half, as before issue 34: "
+                    "optimistic)")
+    dg.add_argument("--energy-gate", action=argparse.BooleanOptionalAction,
+                    default=Settings().energy_gate,
                     help="a candidate must put in the daily energy the log measured to be "
                     "selected, and the verdict's input problems are the selection's energy "
-                    "closure (grounded inputs; see glaudit.gap.energy)")
+                    "closure (default on; acts only where the log measures daily energy; see "
+                    "glaudit.gap.energy)")
     dg.add_argument("--n-jobs", type=_positive, default=None,
                     help="parallel workers (default: cores)")
     dg.add_argument("--scheduler", metavar="ADDRESS", help="fit candidates on a Dask cluster")

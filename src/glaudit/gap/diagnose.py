@@ -2,17 +2,17 @@
 and how far the held-out gap shrinks once it is added.
 
 The window is split at ``split_time`` into a *scoring* half (fitted on) and a *held-out* half.
-Candidates are ranked and selected on the *selection half*, ``Settings.select_on``: the
-scoring half by default, so that the held-out half only judges what was selected (stage 5);
-``heldout`` ranks, selects and judges on the held-out half, as the engine did before issue 34,
-and is kept to compare the two. ``crossfit`` runs stages 2–5 both ways — on the window's
-halves and with them swapped (:data:`glaudit.gap.cells.MIRRORED`) — and names an effect on its
-cross-fitted shrinkage over the whole window, each half predicted by the fit on the other
-(:func:`crossfit_judge`, :mod:`glaudit.gap.crossfit`): every hour is judged by a fit that never
-saw it, with twice the hours the held-out half alone has. Every statistic below that decides
-is computed on the selection half; every held-out figure is reported beside it. The
-procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
-``benchmarks/gap_benchmark.py`` before its reported run):
+Candidates are ranked and selected on the *selection half*, ``Settings.select_on``. By
+default (``crossfit``) stages 2–5 run both ways — on the window's halves and with them swapped
+(:data:`glaudit.gap.cells.MIRRORED`) — and an effect is named on its cross-fitted shrinkage
+over the whole window, each half predicted by the fit on the other (:func:`crossfit_judge`,
+:mod:`glaudit.gap.crossfit`): every hour is judged by a fit that never saw it, with twice the
+hours the held-out half alone has. ``scoring`` selects on the scoring half only, so that the
+held-out half only judges what was selected (stage 5); ``heldout`` ranks, selects and judges
+on the held-out half, as the engine did before issue 34; both are kept to compare. Every
+statistic below that decides is computed on the selection half; every held-out figure is
+reported beside it. The procedure (all thresholds in :class:`Settings`, fixed on the tuning
+twins of ``benchmarks/gap_benchmark.py`` before its reported run):
 
 1. **Where.** Replay the logged actions through default GreenLight; hourly residuals
    (simulated − logged) are split into channel × regime cells (:mod:`glaudit.gap.cells`) with
@@ -43,7 +43,7 @@ procedure (all thresholds in :class:`Settings`, fixed on the tuning twins of
    support test is compared with it (``identifiability``), and those within ``alias_ratio``
    are its aliases (``verdict.aliases``): the verdict names a group, not one effect, when the
    data cannot.
-   *Energy gate* (``energy_gate``, off by default; :mod:`glaudit.gap.energy`): where the log
+   *Energy gate* (``energy_gate``, on by default; :mod:`glaudit.gap.energy`): where the log
    measures daily lamp electricity or heating energy, each candidate is replayed at its fitted
    magnitude, and only those that close every logged energy (or, when none does, leave none
    worse than the default replay) may be the first effect or its group; forward selection adds
@@ -626,8 +626,9 @@ class Direction:
     proposal: tuple
     identified: list
     judgement: Judgement
-    gate: energy.Gate | None = None   # the energy gate (None: off, or no energy logged)
-    pool: list = field(default_factory=list)   # the candidates forward selection may add
+    gate: energy.Gate | None   # the energy gate (None: off, or no energy logged)
+    leads: list                # the candidates that may lead the selection and its group
+    pool: list                 # the candidates forward selection may add
 
 
 def propose_and_judge(ctx: Context, settings: Settings, progress: bool, source=None
@@ -652,7 +653,7 @@ def propose_and_judge(ctx: Context, settings: Settings, progress: bool, source=N
     judgement = heldout_judge(w, choice, leads, proposal,
                               [a["effect"] for a in identified if a["alias"]], settings,
                               progress, pool)
-    return Direction(w, judged, family, choice, proposal, identified, judgement, g, pool)
+    return Direction(w, judged, family, choice, proposal, identified, judgement, g, leads, pool)
 
 
 def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = True,
@@ -672,8 +673,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         inner = settings
         d = propose_and_judge(ctx, settings, progress, source)
         judgement = d.judgement
-    w, judged, family, choice = d.w, d.judged, d.family, d.choice
-    leads = judged if d.gate is None else [c for c in judged if c.effect in d.gate.lead]
+    w, judged, family, choice, leads = d.w, d.judged, d.family, d.choice, d.leads
     fr = w.frame
     selected, sim, lead = judgement.selected, judgement.sim, judgement.lead
     identified = d.identified

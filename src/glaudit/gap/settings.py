@@ -38,10 +38,10 @@ class Settings:
     max_effects: int = 3
     pool: int = 4                 # candidates tried at each forward step
     min_half_hours: int = 12      # valid hourly rows per half and channel
-    select_on: str = "scoring"    # where candidates are ranked and selected: "scoring" (the
-    #                               held-out half only judges), "heldout" (engine <= 2026-12)
-    #                               or "crossfit" (both ways, judged out of fold)
-    energy_gate: bool = False     # a candidate must put in the logged daily energy to lead
+    select_on: str = "crossfit"   # where candidates are ranked and selected: "crossfit" (each
+    #                               half selects, the other judges; judged out of fold),
+    #                               "scoring" (the held-out half only judges) or "heldout"
+    energy_gate: bool = True      # a candidate must put in the logged daily energy to lead
     #                               (glaudit.gap.energy); the verdict's input problems are the
     #                               selection's energy closure, not the default replay's
     n_jobs: int | None = None     # how, not what: left out of :meth:`identity`

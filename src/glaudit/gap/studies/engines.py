@@ -1,15 +1,20 @@
 """Names of the gap engine's variants, for the benchmarks' tables: an engine is the
 :class:`glaudit.gap.settings.Settings` that decide how it selects (``select_on``) and whether
 the logged energy gates the candidates (``energy_gate``). A run under the default engine
-writes a split's own tables; another engine's run never replaces them and writes tables with
-its suffix."""
+writes the unsuffixed tables (``gap:real_withheld``, ``gap:benchmark_pooled``); another
+engine's run never replaces them and writes tables with its :func:`name`. A benchmark split's
+own tables belong to the engine it was reported with (:func:`declared`)."""
 from __future__ import annotations
 
 from glaudit.gap.settings import Settings
 
 #: The engine the benchmark's current reported split was declared with (before any of its
-#: cases ran): cross-fitted selection with the energy gate.
+#: cases ran): cross-fitted selection with the energy gate, the default engine since.
 REPORTED_ENGINE = {"select_on": "crossfit", "energy_gate": True}
+#: The engine that ranks and selects on the scoring half only, without the gate: the default
+#: engine until the cross-fit with the gate replaced it, and the one development_9 and
+#: development_10 were reported with (their own tables are its).
+SCORING_ENGINE = {"select_on": "scoring", "energy_gate": False}
 
 
 def engine_of(settings: Settings) -> dict:
@@ -17,12 +22,22 @@ def engine_of(settings: Settings) -> dict:
     return {"select_on": settings.select_on, "energy_gate": settings.energy_gate}
 
 
-def suffix(settings: Settings) -> str:
-    """``""`` for the default engine; else ``_<select_on>``, with ``_energy`` under the energy
-    gate (``_crossfit``, ``_crossfit_energy``, ``_scoring_energy``)."""
-    if engine_of(settings) == engine_of(Settings()):
-        return ""
+def name(settings: Settings) -> str:
+    """The engine's table suffix whatever the default: ``_<select_on>``, with ``_energy``
+    under the energy gate (``_scoring``, ``_crossfit``, ``_crossfit_energy``)."""
     return f"_{settings.select_on}" + ("_energy" if settings.energy_gate else "")
+
+
+def suffix(settings: Settings) -> str:
+    """``""`` for the default engine, else its :func:`name`."""
+    return "" if engine_of(settings) == engine_of(Settings()) else name(settings)
+
+
+def declared(split: str) -> dict:
+    """The engine whose run writes a benchmark split's own tables: the reported split's is
+    :data:`REPORTED_ENGINE`; every earlier split's tables were last written by
+    :data:`SCORING_ENGINE`."""
+    return REPORTED_ENGINE if split == "reported" else SCORING_ENGINE
 
 
 def label(settings: Settings) -> str:
