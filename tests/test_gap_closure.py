@@ -40,6 +40,23 @@ def test_a_candidate_must_close_each_failing_input_not_one_of_them():
     assert C.closing_effects(t) == []
 
 
+def test_a_candidate_that_leaves_the_closure_as_the_default_does_is_not_closer(monkeypatch):
+    """Within the round-off slack of the default's error a candidate is not closer, so that the
+    table does not depend on the last bit of a machine's arithmetic."""
+    from types import SimpleNamespace
+
+    from glaudit.gap.energy import TOLERANCE
+
+    errors = {"default": -0.2, "candidate 1": -0.2 + TOLERANCE / 10,
+              "candidate 2": -0.2 + 10 * TOLERANCE}
+    monkeypatch.setattr(C, "replays", lambda diag: [(n, n.split()[-1], {}) for n in errors])
+    monkeypatch.setattr(C, "closure_rows", lambda ctx, values, _it=iter(errors.values()):
+                        {"heating_energy": next(_it)})
+    t = C.window_closure(None, SimpleNamespace(candidates=[])).set_index("replay")
+    assert not t.loc["default", "closer"] and not t.loc["candidate 1", "closer"]
+    assert t.loc["candidate 2", "closer"]
+
+
 def _withheld():
     from glaudit import paths
 

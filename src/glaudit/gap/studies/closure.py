@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from glaudit.data.contract import Context
-from glaudit.gap.energy import replay_closure
+from glaudit.gap.energy import TOLERANCE, replay_closure
 from glaudit.gap.fitting import fingerprint
 from glaudit.gap.record import Diagnosis
 from glaudit.gap.window import CLOSURE_LIMIT
@@ -57,7 +57,9 @@ def window_closure(ctx: Context, diag: Diagnosis) -> pd.DataFrame:
     whether it closes (``|error| <= CLOSURE_LIMIT``) and closes better than the default.
 
     Columns: replay, effect, rank, magnitude, input, relative_error, closure_ok,
-    default_error, closer (|error| smaller than the default's)."""
+    default_error, closer (|error| smaller than the default's by more than the round-off
+    slack :data:`glaudit.gap.energy.TOLERANCE`, so that a candidate that leaves the closure as
+    the default does is not called closer on one machine and not on another)."""
     ranks = {c.effect: c.rank for c in diag.candidates}
     rows = []
     default = None
@@ -72,7 +74,8 @@ def window_closure(ctx: Context, diag: Diagnosis) -> pd.DataFrame:
                          "input": inp, "relative_error": rel,
                          "closure_ok": bool(abs(rel) <= CLOSURE_LIMIT),
                          "default_error": default.get(inp),
-                         "closer": bool(abs(rel) < abs(default.get(inp, np.inf)))})
+                         "closer": bool(abs(rel) < abs(default.get(inp, np.inf))
+                                        - TOLERANCE)})
     return pd.DataFrame(rows, columns=["replay", "effect", "rank", "magnitude", "input",
                                        "relative_error", "closure_ok", "default_error",
                                        "closer"])
