@@ -657,10 +657,30 @@ def test_the_engine_comparison_pairs_the_committed_twins_case_by_case():
     assert (out.observable_cases == pooled.loc["development_9", "observable_cases"]).all()
 
 
+def test_the_headline_pool_is_the_default_engines_pool_of_the_committed_rows():
+    """gap_benchmark_pooled is what --pool makes from the committed rows under the default
+    engine (and gap_benchmark_pooled_scoring from the engine before's), split by split."""
+    from glaudit import paths
+    from glaudit.gap.settings import Settings
+    from glaudit.gap.studies import engines
+
+    B = _benchmark()
+    cache = paths.ROOT / "runs" / "gap_benchmark"
+    for engine, stem in ((engines.engine_of(Settings()), "gap_benchmark_pooled"),
+                         (engines.SCORING_ENGINE, "gap_benchmark_pooled_scoring")):
+        settings = engines.with_engine(Settings(), engine)
+        made = B.pooled(B.current_rows(cache, settings), settings).set_index("split")
+        committed = pd.read_csv(paths.TABLES / f"{stem}.csv").set_index("split")
+        assert list(made.index) == list(committed.index), stem
+        for col in ("observable_cases", "top1_hits", "above_noise_hits", "null_false_positives",
+                    "ool_attributed"):
+            assert (made[col] == committed[col]).all(), (stem, col)
+
+
 def test_the_reported_split_is_unseen_only_by_the_engine_it_was_declared_with():
     """Pooled under any other engine than glaudit.gap.studies.engines.REPORTED_ENGINE (the
-    default: selecting on the scoring half, cross-fitting without the gate), the reported split
-    is not called unseen; the counts do not depend on the engine named."""
+    default): selecting on the scoring half, or cross-fitting without the gate, the reported
+    split is not called unseen; the counts do not depend on the engine named."""
     from dataclasses import replace
 
     from glaudit import paths
