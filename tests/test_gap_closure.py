@@ -71,15 +71,17 @@ def _withheld():
 @pytest.mark.slow
 def test_withheld_vents_open_the_heating_closure_and_ventilation_closes_it(store):
     """AGC1 Sonoma with 30 % of its logged vent openings: the default replay ventilates too
-    little, loses too little heat and puts in ~40 % too little heating energy (the engine's
-    input_problem); vent_discharge at the magnitude the diagnosis fitted closes it, leakage
-    (ventilation through the cover) overshoots, and an RH offset cannot move it."""
+    little, loses too little heat and puts in ~40 % too little heating energy (input_problem
+    under the engine without the energy gate, read here); vent_discharge at the magnitude the
+    diagnosis fitted closes it, leakage (ventilation through the cover) overshoots, and an RH
+    offset cannot move it. (Under the gate the selection closes it: tests/test_gap_energy.py.)"""
     from glaudit import paths
     from glaudit.gap.settings import Settings
 
     B = _withheld()
     rows = pd.DataFrame(B.closure_case("agc1/Sonoma/d058/impute", "vent", 0.3, store,
-                                       Settings(n_jobs=1),
+                                       Settings(n_jobs=1, select_on="scoring",
+                                                energy_gate=False),
                                        paths.run_cache_dir() / "gap_real_withheld"))
     heat = rows[rows.input == "heating_energy"].set_index("effect")
     default = heat.loc[heat.replay == "default", "relative_error"].iloc[0]

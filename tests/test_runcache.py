@@ -95,14 +95,20 @@ def test_the_cli_records_its_command_line_and_restores_the_environment(monkeypat
 COMMITTED = paths.ROOT / "runs"
 
 
-@pytest.mark.parametrize("kind", ["calibration", "calibration_de", "diagnoses"])
+@pytest.mark.parametrize("kind", ["calibration", "calibration_de", "diagnoses", "discoveries"])
 def test_committed_entries_are_named_by_their_recorded_configuration(kind):
+    """Each committed entry is named by its configuration and says how to recompute it: the
+    glaudit command that made it, or, where a helper calling the same functions made it
+    (``made_by``), the glaudit command that recomputes it (``reproduce_with``)."""
     files = sorted((COMMITTED / kind).glob("*.json"))
     assert files, f"no committed {kind} entries"
     for f in files:
         rec = _strict(f.read_text())[runcache.RECORD]
         assert runcache.key(rec["config"]) == f.stem, f
-        assert rec["command"].startswith("glaudit ") and rec["commit"], f
+        assert rec["commit"] and rec["command"], f
+        if not rec["command"].startswith("glaudit "):
+            assert rec.get("made_by") and rec.get("reproduce_with", "").startswith(
+                "glaudit reproduce "), f
 
 
 def test_committed_diagnoses_and_searches_are_current():
