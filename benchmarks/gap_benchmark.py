@@ -814,8 +814,8 @@ def main() -> None:
         from glaudit.reproduce import Artifacts
 
         aid, name = ARTIFACTS[a.split]
-        if engines.engine_of(settings) != engines.declared(a.split):   # another engine's run
-            sfx = engines.name(settings)                    # never replaces the split's tables
+        sfx = engines.split_suffix(a.split, settings)
+        if sfx:
             aid, name = f"gap:benchmark_{a.split}{sfx}", f"gap_benchmark_{a.split}{sfx}"
         art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_benchmark.py", "paper")
         table = pd.DataFrame(rows).assign(

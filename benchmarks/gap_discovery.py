@@ -25,8 +25,9 @@ J (column ``asked``), and the summary gives both counts.
 
 The magnitudes were set on the tuning windows (:data:`TUNING`, used while the stage was
 written). Each later split's windows were declared before any of its cases ran, with the engine
-it reports (:data:`DECLARED`): **development** (AGC2 d050, AGC4 d020, AGC1 Sonoma d058), the
-reported split of the engine that selects on the scoring half, and **reported**
+it reports (``glaudit.gap.studies.engines.declared``): **development** (AGC2 d050, AGC4
+d020, AGC1 Sonoma d058), the reported split of the engine that selects on the scoring half,
+and **reported**
 (:data:`REPORTED`), declared with the default engine (cross-fitted selection with the energy
 gate): per edition that runs lamps (AGC1, AGC2, AGC3-exp1, AGC4), the season window with the
 most lamp hours per day (ties: the first in the season table), none used by an earlier
@@ -75,10 +76,6 @@ WINDOWS = {"tuning": TUNING, "development": DEVELOPMENT, "reported": REPORTED}
 SEEDS_PER_KIND = 2
 NULLS_PER_WINDOW = 2
 FIRST_SEED = {"tuning": 40001, "development": 41001, "reported": 42001}
-#: The engine each split reports (its own tables): development was the reported split of the
-#: engine that selects on the scoring half; reported was declared with the default engine.
-DECLARED = {"tuning": engines.SCORING_ENGINE, "development": engines.SCORING_ENGINE,
-            "reported": engines.REPORTED_ENGINE}
 #: The artifact id and file stem of each split's tables.
 ARTIFACTS = {"reported": ("gap:discovery", "gap_discovery"),
              "development": ("gap:discovery_development", "gap_discovery_development")}
@@ -199,13 +196,10 @@ def main() -> None:
     if not a.no_artifacts and a.split in ARTIFACTS:
         from glaudit.reproduce import Artifacts
 
-        aid, stem = ARTIFACTS[a.split]
-        note = ""
-        if engines.engine_of(settings) != DECLARED[a.split]:   # never replaces the split's own
-            aid, stem = aid + engines.name(settings), stem + engines.name(settings)
-            note = (f" (select_on {settings.select_on}"
-                    + (", energy gate" if settings.energy_gate else "")
-                    + f"; the {a.split} split was declared for another engine)")
+        sfx = engines.split_suffix(a.split, settings)
+        aid, stem = (x + sfx for x in ARTIFACTS[a.split])
+        note = (f" ({engines.words(settings)}; the {a.split} split was declared for another "
+                "engine)") if sfx else ""
         art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_discovery.py", "paper")
         art.table(pd.DataFrame(rows), aid, stem,
                   caption=f"Discovery of a term outside the library on the {a.split} twins "

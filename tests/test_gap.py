@@ -720,6 +720,11 @@ def test_engine_names_never_let_another_engine_replace_a_splits_own_tables():
     assert engines.declared("development_9") == engines.SCORING_ENGINE
     scoring = engines.with_engine(default, engines.SCORING_ENGINE)
     assert engines.suffix(scoring) == engines.name(scoring) == "_scoring"
+    assert engines.split_suffix("development_9", scoring) == ""
+    assert engines.split_suffix("development_9", default) == "_crossfit_energy"
+    assert engines.split_suffix("reported", default) == ""
+    assert engines.split_suffix("reported", scoring) == "_scoring"
+    assert engines.label(scoring) == " (select_on scoring)"
 
 
 def test_prune_removes_only_the_rows_no_current_case_can_hit(tmp_path):

@@ -34,18 +34,26 @@ def suffix(settings: Settings) -> str:
 
 
 def declared(split: str) -> dict:
-    """The engine whose run writes a benchmark split's own tables: the reported split's is
-    :data:`REPORTED_ENGINE`; every earlier split's tables were last written by
-    :data:`SCORING_ENGINE`."""
+    """The engine whose run writes a benchmark split's own tables (the twin benchmark's and
+    the discovery benchmark's): the reported split's is :data:`REPORTED_ENGINE`; every
+    earlier split's tables were last written by :data:`SCORING_ENGINE`."""
     return REPORTED_ENGINE if split == "reported" else SCORING_ENGINE
+
+
+def split_suffix(split: str, settings: Settings) -> str:
+    """``""`` when ``settings`` run the engine ``split`` was declared with (its own tables),
+    else the engine's :func:`name`: another engine's run never replaces a split's tables."""
+    return "" if engine_of(settings) == declared(split) else name(settings)
+
+
+def words(settings: Settings) -> str:
+    """The engine in a caption's words: ``select_on <how>``, with ``, energy gate``."""
+    return f"select_on {settings.select_on}" + (", energy gate" if settings.energy_gate else "")
 
 
 def label(settings: Settings) -> str:
     """A caption's words for an engine other than the default (``""`` for the default)."""
-    if not suffix(settings):
-        return ""
-    return (f" (select_on {settings.select_on}"
-            + (", energy gate" if settings.energy_gate else "") + ")")
+    return f" ({words(settings)})" if suffix(settings) else ""
 
 
 def with_engine(settings: Settings, engine: dict) -> Settings:
