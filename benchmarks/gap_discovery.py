@@ -25,14 +25,24 @@ J (column ``asked``), and the summary gives both counts.
 
 The magnitudes were set on the tuning windows (:data:`TUNING`, used while the stage was
 written). Each later split's windows were declared before any of its cases ran, with the engine
-it reports (``glaudit.gap.studies.engines.declared``): **development** (AGC2 d050, AGC4
-d020, AGC1 Sonoma d058), the reported split of the engine that selects on the scoring half,
-and **reported**
-(:data:`REPORTED`), declared with the default engine (cross-fitted selection with the energy
-gate): per edition that runs lamps (AGC1, AGC2, AGC3-exp1, AGC4), the season window with the
-most lamp hours per day (ties: the first in the season table), none used by an earlier
-discovery split. A split's own tables are its declared engine's; another engine's run writes
-tables with that engine's name (``glaudit.gap.studies.engines.name``).
+and the discovery stage it reports (:data:`DECLARED`; the stage's judge is
+``glaudit.gap.discover.DiscoverySettings.judge``):
+
+* **development** (AGC2 d050, AGC4 d020, AGC1 Sonoma d058): first reported with the engine
+  that selects on the scoring half and the stage judged on the held-out half;
+* **development_2** (AGC1 Croperators d113, AGC2 Reference d015, AGC3-exp1 CVA d023, AGC4
+  Trigger d077): first reported with the default engine (cross-fitted selection with the
+  energy gate) and the stage judged on the held-out half;
+* **reported** (:data:`REPORTED`), declared with the default engine and the cross-fitted
+  discovery judge: per edition that runs lamps (AGC1, AGC2, AGC3-exp1, AGC4), the season window
+  with the most lamp hours per day (ties: the first in the season table), none used by an
+  earlier discovery split (the rule development_2 was declared with).
+
+The headline is the pool of every split run with the current stage and engine (tuning aside):
+``gap:discovery_pooled``, with each split's first report read from git
+(:data:`REPORTED_AT`, table ``gap_discovery_history``). A split's own tables are its declared
+engine's; another engine's run writes tables with that engine's name
+(``glaudit.gap.studies.engines.name``).
 Each case's row is cached under ``runs/gap_discovery/`` (committed) by a hash of the case, the
 engine's settings and the source of every package module it runs, so an interrupted run
 resumes.
@@ -70,15 +80,35 @@ KINDS = {"solar_heat": (("heat", "radiation"), 0.1),
 TUNING = ("agc3-exp1/Reference/d001/impute", "agc2/Reference/d120/impute")
 DEVELOPMENT = ("agc2/Reference/d050/impute", "agc4/Trigger/d020/impute",
                "agc1/Sonoma/d058/impute")
-REPORTED = ("agc1/Croperators/d113/impute", "agc2/Reference/d015/impute",
-            "agc3-exp1/CVA/d023/impute", "agc4/Trigger/d077/impute")
-WINDOWS = {"tuning": TUNING, "development": DEVELOPMENT, "reported": REPORTED}
+DEVELOPMENT_2 = ("agc1/Croperators/d113/impute", "agc2/Reference/d015/impute",
+                 "agc3-exp1/CVA/d023/impute", "agc4/Trigger/d077/impute")
+REPORTED = ("agc1/Sonoma/d113/impute", "agc2/Reference/d029/impute",
+            "agc3-exp1/DigitalCucumbers/d019/impute", "agc4/Trigger/d039/impute")
+WINDOWS = {"tuning": TUNING, "development": DEVELOPMENT, "development_2": DEVELOPMENT_2,
+           "reported": REPORTED}
 SEEDS_PER_KIND = 2
 NULLS_PER_WINDOW = 2
-FIRST_SEED = {"tuning": 40001, "development": 41001, "reported": 42001}
+FIRST_SEED = {"tuning": 40001, "development": 41001, "development_2": 42001,
+              "reported": 43001}
+#: The engine each split's own tables are written by (the one it was declared with).
+DECLARED = {"tuning": engines.SCORING_ENGINE, "development": engines.SCORING_ENGINE,
+            "development_2": engines.REPORTED_ENGINE, "reported": engines.REPORTED_ENGINE}
+#: The splits the headline pools, when each has run with the current stage and engine.
+POOLED = ("development", "development_2", "reported")
 #: The artifact id and file stem of each split's tables.
 ARTIFACTS = {"reported": ("gap:discovery", "gap_discovery"),
-             "development": ("gap:discovery_development", "gap_discovery_development")}
+             "development": ("gap:discovery_development", "gap_discovery_development"),
+             "development_2": ("gap:discovery_development_2", "gap_discovery_development_2")}
+#: Where each split's first report was committed: (split, commit, its summary table there,
+#: what the run was). ``history`` reads the numbers from git; nothing here is a result.
+REPORTED_AT = (
+    ("development", "2c50284", "tables/gap_discovery_summary.csv",
+     "first report (as the reported split; engine selecting on the scoring half, stage "
+     "judged on the held-out half)"),
+    ("development_2", "686e370", "tables/gap_discovery_summary.csv",
+     "first report (as the reported split, run at 2efd166; cross-fit with the energy gate, "
+     "stage judged on the held-out half)"),
+)
 
 
 @dataclass(frozen=True)
@@ -173,6 +203,92 @@ def summarise(rows: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def _committed_csv(commit: str, path: str) -> pd.DataFrame:
+    """The table ``path`` as committed at ``commit`` (``git show``)."""
+    import io
+    import subprocess
+
+    text = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=paths.ROOT, check=True,
+                          capture_output=True, text=True).stdout
+    return pd.read_csv(io.StringIO(text))
+
+
+def _split_row(split: str, summary: pd.DataFrame) -> dict:
+    s = summary.set_index("metric")
+    right, asked, null = (s.loc[m] for m in ("driver twins: right", "driver twins asked: right",
+                                             "null twins: a term found"))
+    lo, hi = wilson_ci(int(right["count"]), int(right["cases"]))
+    return {"split": split, "driver_twins": int(right["cases"]), "right": int(right["count"]),
+            "share": right["count"] / right["cases"] if right["cases"] else np.nan,
+            "wilson_low": lo, "wilson_high": hi, "asked": int(asked["cases"]),
+            "asked_right": int(asked["count"]), "null_twins": int(null["cases"]),
+            "null_with_a_term": int(null["count"])}
+
+
+def _pool_row(label: str, df: pd.DataFrame) -> dict:
+    k, n = int(df.right.sum()), int(df.driver_twins.sum())
+    lo, hi = wilson_ci(k, n)
+    return {"split": label, "driver_twins": n, "right": k, "share": k / n if n else np.nan,
+            "wilson_low": lo, "wilson_high": hi, "asked": int(df.asked.sum()),
+            "asked_right": int(df.asked_right.sum()), "null_twins": int(df.null_twins.sum()),
+            "null_with_a_term": int(df.null_with_a_term.sum())}
+
+
+def history() -> pd.DataFrame:
+    """Each split's first report, read from the summary table committed then (``git show``),
+    and their pool."""
+    df = pd.DataFrame([{**_split_row(split, _committed_csv(commit, path)), "commit": commit,
+                        "run": what} for split, commit, path, what in REPORTED_AT])
+    pool = {**_pool_row("pooled: each split's first report", df), "commit": "",
+            "run": f"{len(df)} splits"}
+    return pd.concat([df, pd.DataFrame([pool])], ignore_index=True)
+
+
+def current_rows(cache: Path, settings: Settings) -> dict[str, list[dict]]:
+    """The cached rows of every pooled split whose cases have all run with the current stage,
+    engine and code (the key holds them), by split."""
+    out = {}
+    for split in POOLED:
+        files = [cache / split / f"{c.key(settings)}.json" for c in cases(split)]
+        if all(f.is_file() for f in files):
+            out[split] = [json.loads(f.read_text()) for f in files]
+    return out
+
+
+def pooled(rows_by_split: dict[str, list[dict]]) -> pd.DataFrame:
+    """One row per split run with the current stage and engine, and their pool (the headline):
+    driver twins whose first term is right, with Wilson 95 % CIs; null twins with a term."""
+    df = pd.DataFrame([_split_row(split, summarise(rows))
+                       for split, rows in rows_by_split.items()])
+    return pd.concat([df, pd.DataFrame([_pool_row(f"pooled: {len(df)} splits", df)])],
+                     ignore_index=True)
+
+
+def write_pool(cache: Path, settings: Settings) -> pd.DataFrame | None:
+    """The headline ``gap:discovery_pooled`` and the history table, when every pooled split has
+    run with the current code under ``settings`` (else None, and nothing is written)."""
+    from glaudit.reproduce import Artifacts
+
+    rows = current_rows(cache, settings)
+    if set(rows) != set(POOLED):
+        missing = ", ".join(sorted(set(POOLED) - set(rows)))
+        print(f"pool: not written, these splits have not all run with the current code: "
+              f"{missing}")
+        return None
+    sfx = engines.suffix(settings)
+    table = pooled(rows)
+    art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_discovery.py", "paper")
+    art.table(table, "gap:discovery_pooled" + sfx, "gap_discovery_pooled" + sfx,
+              caption="Discovery of a term outside the library: every split run with the "
+                      "current stage and engine" + engines.label(settings) + ", and their "
+                      "pool, with Wilson 95 % CIs")
+    if not sfx:
+        art.table(history(), "gap:discovery_pooled", "gap_discovery_history",
+                  caption="Discovery benchmark: each split's first report (read from the "
+                          "commit that made it) and their pool")
+    return table
+
+
 def main() -> None:
     from tqdm import tqdm
 
@@ -187,8 +303,23 @@ def main() -> None:
                     default=Settings().energy_gate,
                     help="the engine with the energy gate (Settings.energy_gate, default on; "
                          "inert on twins, which log no daily energy)")
+    ap.add_argument("--pool", action="store_true",
+                    help="run no case: write the pooled headline and the history from the "
+                         "cached rows of every pooled split")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on, energy_gate=a.energy_gate)
+    if a.pool:
+        table = write_pool(Path(a.cache), settings)
+        if table is None:
+            raise SystemExit(2)
+        print(table.to_string(index=False))
+        last = table.iloc[-1]
+        print(f"discovery right (pooled): {int(last['right'])}/{int(last['driver_twins'])} = "
+              f"{last['share']:.2f} (Wilson 95 % CI {last['wilson_low']:.2f}-"
+              f"{last['wilson_high']:.2f})")
+        print(f"null twins with a term (pooled): {int(last['null_with_a_term'])}/"
+              f"{int(last['null_twins'])}")
+        return
     store = open_store()
     rows = [run_case(c, store, settings, Path(a.cache) / a.split)
             for c in tqdm(cases(a.split), desc=f"{a.split} driver twins")]
@@ -196,7 +327,7 @@ def main() -> None:
     if not a.no_artifacts and a.split in ARTIFACTS:
         from glaudit.reproduce import Artifacts
 
-        sfx = engines.split_suffix(a.split, settings)
+        sfx = engines.split_suffix(a.split, settings, DECLARED[a.split])
         aid, stem = (x + sfx for x in ARTIFACTS[a.split])
         note = (f" ({engines.words(settings)}; the {a.split} split was declared for another "
                 "engine)") if sfx else ""

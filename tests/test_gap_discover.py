@@ -98,10 +98,69 @@ def test_discovery_names_a_withheld_night_humidifier_and_nothing_on_a_null_twin(
     assert first["ci_low"] <= 2e-5 * 1.3 and first["ci_high"] >= 2e-5 * 0.7
     assert first["units"] == "kg m-2 s-1 per -"
     assert found["heldout_shrinkage"] > 0.3 and found["ci_low"] > 0
+    # cross-fitted: each half put its terms forward, and the named set was weighed out of fold
+    assert found["settings"]["judge"] == "crossfit" and len(found["folds"]) == 2
+    assert first["kept_on"] and set(first["kept_on"]) <= {"scoring", "heldout"}
+    assert found["weighed"] and max(x["shrinkage"] for x in found["weighed"]) == \
+        pytest.approx(found["heldout_shrinkage"])
+    # the stage before: fitted on the scoring half, judged on the held-out half
+    before = D.discover(twin, {}, settings=D.DiscoverySettings(judge="heldout"))
+    assert before["found"] and len(before["folds"]) == 1 and not before["weighed"]
+    assert (before["terms"][0]["balance"], before["terms"][0]["driver"]) == ("vapour", "night")
 
     null, _ = make_twin(ctx, {}, seed=40019)
     nothing = D.discover(null, {})
     assert not nothing["found"] and nothing["note"].startswith("nothing found")
+
+
+def test_an_unknown_judge_is_refused():
+    from glaudit.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="judge must be one of"):
+        D.DiscoverySettings(judge="both")
+
+
+def test_each_term_set_a_half_puts_forward_is_weighed_once():
+    fits = [D._Fit([3, 1], None, None, None), D._Fit([], None, None, None),
+            D._Fit([3, 1], None, None, None), D._Fit([2], None, None, None)]
+    assert D._candidates(fits) == [[3, 1], [2]]
+    assert D._candidates([D._Fit([], None, None, None)]) == []
+
+
+def _bench():
+    import importlib.util
+    import sys
+
+    from glaudit import paths
+
+    spec = importlib.util.spec_from_file_location(
+        "gap_discovery", paths.ROOT / "benchmarks" / "gap_discovery.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["gap_discovery"] = mod  # dataclasses look their module up
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_discovery_splits_share_no_window_and_no_seed():
+    B = _bench()
+    windows = [w for ws in B.WINDOWS.values() for w in ws]
+    assert len(windows) == len(set(windows))
+    seeds = [c.seed for split in B.WINDOWS for c in B.cases(split)]
+    assert len(seeds) == len(set(seeds))
+    assert set(B.POOLED) <= set(B.DECLARED) and "tuning" not in B.POOLED
+
+
+def test_discovery_history_reads_each_first_report_from_git():
+    from glaudit import paths
+
+    if not (paths.ROOT / ".git").exists():
+        pytest.skip("the history is read from the repository's git history")
+    B = _bench()
+    h = B.history()
+    first = h[h.run.str.startswith("first report")]
+    assert list(first.split) == [s for s, *_ in B.REPORTED_AT]
+    assert h.iloc[-1].right == first.right.sum()
+    assert h.iloc[-1].driver_twins == first.driver_twins.sum()
 
 
 def test_should_run_follows_what_the_selection_leaves():

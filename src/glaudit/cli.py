@@ -436,9 +436,12 @@ def print_discovery(found: dict | None) -> None:
     if not found["found"]:
         print(f"  discovery beyond the library: {found['note']}")
         return
-    print(f"  discovered beyond the library (held-out shrinkage on top of the selection "
-          f"{found['heldout_shrinkage']:.1%}, CI {found['ci_low']:.1%} to "
-          f"{found['ci_high']:.1%}; a hypothesis, not a library effect):")
+    judged = ("cross-fitted shrinkage against the selection refitted alone"
+              if found.get("settings", {}).get("judge", "heldout") == "crossfit"
+              else "held-out shrinkage on top of the selection")
+    print(f"  discovered beyond the library ({judged} {found['heldout_shrinkage']:.1%}, CI "
+          f"{found['ci_low']:.1%} to {found['ci_high']:.1%}; a hypothesis, not a library "
+          f"effect):")
     for t in found["terms"]:
         print(f"    {t['balance']} source ~ {t['driver']} ({t['description']}): "
               f"{t['coefficient']:.3g} {t['units']} (95 % CI {t['ci_low']:.3g} to "

@@ -16,28 +16,38 @@ the replay follow the log, and what drives it:
    term's response (linear for fluxes this small). A missing source is then a combination of
    responses: fitting one is the unknown-input estimate of the missing flux, regularised by the
    dictionary (a flux the drivers cannot express is not estimated).
-3. **Sparse fit on the scoring half.** The residual (log − replay), each channel over its
+3. **Sparse fit on each half.** The residual (log − replay), each channel over its
    measurement-noise sd (:mod:`glaudit.gap.noise`, as the diagnosis estimates it), is
-   regressed on the responses over the scoring half's valid hours by scikit-learn's
-   ``LassoCV`` (columns scaled to unit norm, no intercept: the constant is a driver), with
-   folds of whole 6-hour bootstrap blocks; the sparsest model within one standard error of the
-   best cross-validated error is taken (``alpha_rule``; the best-error penalty, tried on the
-   tuning windows, kept more spurious terms and found fewer true ones), at most ``max_terms``
-   terms. The kept terms are refitted by least squares, and their coefficients' 95 % intervals
-   come from a block bootstrap of that refit (``n_boot`` draws); terms whose interval holds
-   zero are dropped and the rest refitted. The selected effects' magnitudes are refitted with
-   the terms (their responses, per step of their fitting coordinate, enter as unpenalised
-   columns: the lasso runs on what they cannot explain, the Frisch-Waugh-Lovell step), so that
-   a library effect that stood in for the missing term can give way to it (``selected_refit``;
-   clipped to the effect's physical range).
-4. **Held-out judge.** The window is replayed again with the fitted source terms (nonlinear:
-   the real model, not the linear responses), and the held-out J after it is compared with the
-   held-out J after the selection: shrinkage with its block-bootstrap CI, as for every effect.
-   A term set is *found* when that CI excludes zero and the shrinkage is at least
-   ``min_shrinkage``; otherwise the stage says that nothing was found, and why.
+   regressed on the responses over one half's valid hours by scikit-learn's ``LassoCV``
+   (columns scaled to unit norm, no intercept: the constant is a driver), with folds of whole
+   6-hour bootstrap blocks; the sparsest model within one standard error of the best
+   cross-validated error is taken (``alpha_rule``; the best-error penalty, tried on the tuning
+   windows, kept more spurious terms and found fewer true ones), at most ``max_terms`` terms.
+   The kept terms are refitted by least squares, and their coefficients' 95 % intervals come
+   from a block bootstrap of that refit (``n_boot`` draws); terms whose interval holds zero are
+   dropped and the rest refitted. The selected effects' magnitudes are refitted with the terms
+   (their responses, per step of their fitting coordinate, enter as unpenalised columns: the
+   lasso runs on what they cannot explain, the Frisch-Waugh-Lovell step), so that a library
+   effect that stood in for the missing term can give way to it (``selected_refit``; clipped
+   to the effect's physical range).
+4. **Judge where the fit did not look** (``judge``). ``crossfit`` (the default): the fit runs
+   on the scoring half and, apart, on the held-out half; every hour of the window is predicted
+   by the terms fitted on the *other* half (nonlinear: the real model replayed with the fitted
+   sources), and weighed against the library alone refitted on that same other half (the
+   selected effects' magnitudes by least squares, no term), so that both arms have seen the
+   same hours. The cross-fitted shrinkage 1 − J_terms / J_library, J over the whole window,
+   has a block-bootstrap CI. A library effect that absorbed the missing term on the half it
+   was fitted on but fails on the other half is then caught on both halves, and the judge has
+   twice the hours. The terms reported are those kept on either half (kept on both first),
+   refitted on the whole window with their bootstrap CIs; ``kept_on`` says where each was
+   kept. ``heldout`` (the stage before): fitted on the scoring half only and judged on the
+   held-out half against the selection as the diagnosis fitted it. A term set is *found*
+   when the CI excludes zero and the shrinkage is at least ``min_shrinkage``; otherwise the
+   stage says that nothing was found, and why.
 
-Nothing here is fitted on the held-out half. A discovered term is a hypothesis about the missing
-physics, with its driver, units and size; it is not a named library effect, and the verdict of
+Whether a term set is found is decided only on hours its fit did not see. A discovered term is
+a hypothesis about the missing physics, with its driver, units and size; it is not a named
+library effect, and the verdict of
 stages 1–5 is left as it is. The stage is kept apart from the engine (``glaudit.gap.diagnose``),
 so that a cached diagnosis stays valid when this stage changes (its records are cached apart).
 """
@@ -54,7 +64,9 @@ from glaudit import integrate, physics
 from glaudit import replay as R
 from glaudit.data import grounding
 from glaudit.data.contract import Context
+from glaudit.errors import ConfigError
 from glaudit.gap import cells
+from glaudit.gap import crossfit as CF
 from glaudit.gap import effects as E
 from glaudit.gap.fitting import split_effects
 from glaudit.gap.settings import Settings
@@ -83,6 +95,17 @@ BALANCES = (("heat", "W m-2"), ("vapour", "kg m-2 s-1"), ("co2", "mg m-2 s-1"))
 #: Flux of a standardised driver's source when its response is measured (small, so that the
 #: response is linear: 10 W m-2 moves T_air by about 0.7 °C on a winter window).
 UNIT_FLUX = {"heat": 10.0, "vapour": 1e-5, "co2": 0.1}
+#: Where the stage's terms are judged (:attr:`DiscoverySettings.judge`).
+JUDGES = ("crossfit", "heldout")
+JUDGED = {"crossfit": "cross-fitted", "heldout": "held-out"}
+METHODS = {
+    "crossfit": "lasso (1-SE, block folds) on replayed responses to driver sources, fitted on "
+                "each half; judged out of fold over the whole window (each half by the terms "
+                "fitted on the other); terms: those kept on either half, refitted on the whole "
+                "window with block-bootstrap CIs (glaudit.gap.discover)",
+    "heldout": "lasso (1-SE, block folds) on replayed responses to driver sources, scoring "
+               "half; least-squares refit, block-bootstrap CIs; judged on the held-out half by "
+               "a replay with the fitted sources (glaudit.gap.discover)"}
 
 
 @dataclass(frozen=True)
@@ -96,6 +119,13 @@ class DiscoverySettings:
     min_shrinkage: float = 0.05
     level: float = 0.95
     seed: int = 0
+    judge: str = "crossfit"     # "crossfit": fitted on each half, each judged on the other;
+    #                             "heldout": fitted on the scoring half, judged on the held-out
+
+    def __post_init__(self):
+        if self.judge not in JUDGES:
+            raise ConfigError(f"DiscoverySettings.judge must be one of {JUDGES}, "
+                              f"not {self.judge!r}")
 
 
 # ------------------------------------------------------------------------ the dictionary
@@ -233,21 +263,117 @@ def _magnitude(name: str, z: float) -> float:
     return float(np.clip(e.from_unit(z), e.low, e.high))
 
 
-def _nuisance(ctx, fr, selected: dict, base: dict, rows, sd) -> tuple[np.ndarray, list]:
-    """Responses of the hourly channels to each selected effect's magnitude (per unit of its
-    fitting coordinate), so that the fit may move the selection while it adds terms."""
-    cols, info = [], []
+def _probes(ctx, selected: dict, base: dict) -> list[tuple[str, float, dict]]:
+    """Each selected effect's response per unit of its fitting coordinate: (effect, its
+    coordinate, channel -> change of the hourly channel per unit), so that the fit may move the
+    selection while it adds terms."""
+    out = []
     for name, value in selected.items():
-        e = E.get(name)
-        z = e.to_unit(value)
+        z = E.get(name).to_unit(value)
         dz = -PROBE_STEP if z > 0.5 else PROBE_STEP
         sim = _channels(_replay(ctx, {**selected, name: _magnitude(name, z + dz)}, None))
-        if sim is None:
-            continue
-        cols.append(_stack(fr, {c: (sim[c] - base[c]) / dz for c in cells.J_CHANNELS}, rows, sd))
-        info.append((name, z))
-    return (np.column_stack(cols) if cols else np.zeros((int(_stack(fr, base, rows, sd).size),
-                                                         0))), info
+        if sim is not None:
+            out.append((name, z, {c: (sim[c] - base[c]) / dz for c in cells.J_CHANNELS}))
+    return out
+
+
+@dataclass
+class _Fit:
+    """The terms kept on one set of rows: their columns (indices into the responses), the
+    least-squares coefficients (per unit flux of the standardised driver), their bootstrap
+    draws and the selected effects' coordinate shifts; ``keep`` is empty when nothing is kept,
+    and ``note`` says why."""
+
+    keep: list
+    beta: np.ndarray
+    draws: np.ndarray
+    gamma: np.ndarray
+    note: str = ""
+
+
+def _fit_terms(fr, resid: dict, responses: list, probes: list, rows: np.ndarray, sd: dict,
+               settings: DiscoverySettings, keep: list | None = None) -> _Fit:
+    """The sparse fit on ``rows`` (the lasso chooses the columns unless ``keep`` is given), its
+    least-squares refit with the selected effects, and the pruning of terms whose bootstrap
+    interval holds zero."""
+    y = _stack(fr, resid, rows, sd)
+    groups = _stack_blocks(fr, rows)
+    X = (np.column_stack([_stack(fr, d, rows, sd) for d in responses]) if responses
+         else np.zeros((len(y), 0)))
+    N = (np.column_stack([_stack(fr, d, rows, sd) for _, _, d in probes]) if probes
+         else np.zeros((len(y), 0)))
+    ok = np.isfinite(y) & np.isfinite(X).all(axis=1) & np.isfinite(N).all(axis=1)
+    X, N, y, groups = X[ok], N[ok], y[ok], groups[ok]
+    empty = _Fit([], np.zeros(0), np.zeros((0, 0)), np.zeros(0))
+    if keep is None:
+        keep = (sparse_terms(_residualise(X, N), _residualise(y[:, None], N)[:, 0], groups,
+                             settings) if X.shape[1] else [])
+    if not keep:
+        empty.note = ("nothing found: no driver's source explains the residual better than "
+                      "none under cross-validation")
+        return empty
+    q = (1 - settings.level) / 2
+    while True:  # terms whose bootstrap interval holds zero are dropped, the rest refitted
+        beta, draws, gamma = refit(X, N, y, groups, keep, settings)
+        lo, hi = np.quantile(draws, [q, 1 - q], axis=0)
+        weak = [k for k in range(len(keep)) if lo[k] <= 0 <= hi[k]]
+        if not weak:
+            return _Fit(list(keep), beta, draws, gamma)
+        keep = [j for k, j in enumerate(keep) if k not in weak]
+        if not keep:
+            empty.note = ("nothing found: the terms the lasso kept have bootstrap intervals "
+                          "that hold zero")
+            return empty
+
+
+def _library_refit(fr, resid: dict, probes: list, rows: np.ndarray, sd: dict) -> np.ndarray:
+    """The selected effects' coordinate shifts fitted on ``rows`` alone, without any term (the
+    least squares on their responses): the library's own best on those rows."""
+    if not probes:
+        return np.zeros(0)
+    y = _stack(fr, resid, rows, sd)
+    N = np.column_stack([_stack(fr, d, rows, sd) for _, _, d in probes])
+    ok = np.isfinite(y) & np.isfinite(N).all(axis=1)
+    return np.linalg.lstsq(N[ok], y[ok], rcond=None)[0]
+
+
+def _refitted(selected: dict, probes: list, gamma: np.ndarray) -> dict:
+    out = dict(selected)
+    for (name, z, _), g in zip(probes, gamma):
+        out[name] = _magnitude(name, z + float(g))
+    return out
+
+
+def _source(fit: _Fit, labels: list, X5: pd.DataFrame, scale: dict) -> np.ndarray:
+    """The (N, 3) source of a fit's terms on the 5-min grid, in each balance's units."""
+    source = np.zeros((len(X5), integrate.NS))
+    for j, b in zip(fit.keep, fit.beta):
+        bi, balance, name = labels[j]
+        source[:, bi] += b * UNIT_FLUX[balance] / scale[name] * X5[name].to_numpy()
+    return source
+
+
+def _candidates(fits: list[_Fit]) -> list[list[int]]:
+    """The term sets the halves put forward (each half's kept columns), each once, in the
+    order of the halves."""
+    out = []
+    for f in fits:
+        if f.keep and f.keep not in out:
+            out.append(list(f.keep))
+    return out
+
+
+def _coefficients(fr, resid: dict, responses: list, probes: list, rows: np.ndarray, sd: dict,
+                  keep: list) -> _Fit:
+    """The least-squares coefficients of the columns ``keep`` with the selected effects' shifts
+    on ``rows`` (no lasso, no pruning, no bootstrap: a term set's fit on one half, to be judged
+    on the other)."""
+    y = _stack(fr, resid, rows, sd)
+    A = np.column_stack([_stack(fr, responses[j], rows, sd) for j in keep] +
+                        [_stack(fr, d, rows, sd) for _, _, d in probes])
+    ok = np.isfinite(y) & np.isfinite(A).all(axis=1)
+    coef = np.linalg.lstsq(A[ok], y[ok], rcond=None)[0]
+    return _Fit(list(keep), coef[:len(keep)], np.zeros((0, len(keep))), coef[len(keep):])
 
 
 # ------------------------------------------------------------------------ the stage
@@ -255,19 +381,16 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
              settings: DiscoverySettings = DiscoverySettings()) -> dict:
     """The ``discovered`` record of one window on top of the ``selected`` effects (name ->
     magnitude, as the diagnosis fitted them): the terms, their coefficients with CIs, the
-    flux each balance is estimated to miss and the held-out shrinkage, or why nothing was
-    found. Units: coefficients in the balance's units per driver unit."""
+    flux each balance is estimated to miss and the shrinkage where the fit did not look, or
+    why nothing was found. Units: coefficients in the balance's units per driver unit."""
     selected = dict(selected or {})
     w = prepare(ctx, engine)
     fr = w.frame
     base_run = _replay(ctx, selected, None)
     base = _channels(base_run)
-    record = {"ran": True,
-              "method": "lasso (1-SE, block folds) on replayed responses to driver sources, "
-                        "scoring half; least-squares refit, block-bootstrap CIs; judged on the "
-                        "held-out half by a replay with the fitted sources (glaudit.gap.discover)",
+    record = {"ran": True, "method": METHODS[settings.judge],
               "settings": asdict(settings), "selected": selected, "selected_refit": selected,
-              "found": False, "terms": [],
+              "found": False, "terms": [], "folds": [], "weighed": [],
               "fluxes": [], "heldout_J": None, "heldout_shrinkage": None, "ci_low": None,
               "ci_high": None, "note": ""}
     if base is None:
@@ -276,83 +399,117 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
     X5 = drivers(ctx, base_run.states)
     names = list(X5.columns)
     scale = {n: float(np.sqrt(np.mean(X5[n].to_numpy() ** 2))) or 1.0 for n in names}
-    scoring = fr.rows("scoring")
-    y = _stack(fr, {c: fr.obs[c] - base[c] for c in cells.J_CHANNELS}, scoring, w.noise)
-    groups = _stack_blocks(fr, scoring)
-    columns, labels = [], []
-    n = len(X5)
+    responses, labels = [], []
     for b, (balance, _) in enumerate(BALANCES):
         for name in names:
-            src = np.zeros((n, integrate.NS))
+            src = np.zeros((len(X5), integrate.NS))
             src[:, b] = UNIT_FLUX[balance] * X5[name].to_numpy() / scale[name]
             sim = _channels(_replay(ctx, selected, src))
+            if sim is not None:
+                responses.append({c: sim[c] - base[c] for c in cells.J_CHANNELS})
+                labels.append((b, balance, name))
+    probes = _probes(ctx, selected, base)
+    resid = {c: fr.obs[c] - base[c] for c in cells.J_CHANNELS}
+    fit_on = ("scoring",) if settings.judge == "heldout" else ("scoring", "heldout")
+    fits, sims, library = [], {}, {}
+    for half in fit_on:
+        fit = _fit_terms(fr, resid, responses, probes, fr.rows(half), w.noise, settings)
+        if settings.judge == "crossfit":
+            # what the terms are weighed against: the library alone, refitted on the same half
+            library[half] = (_channels(_replay(ctx, _refitted(
+                selected, probes, _library_refit(fr, resid, probes, fr.rows(half), w.noise)),
+                None)) if probes else base)
+            if library[half] is None:
+                record["note"] = f"the replay with the selection refitted on the {half} half failed"
+                return record
+        sim = library.get(half, base)
+        if fit.keep and settings.judge == "heldout":
+            sim = _channels(_replay(ctx, _refitted(selected, probes, fit.gamma),
+                                    _source(fit, labels, X5, scale)))
             if sim is None:
-                continue
-            columns.append(_stack(fr, {c: sim[c] - base[c] for c in cells.J_CHANNELS}, scoring,
-                                  w.noise))
-            labels.append((b, balance, name))
-    X = np.column_stack(columns) if columns else np.zeros((len(y), 0))
-    N, nuisance = _nuisance(ctx, fr, selected, base, scoring, w.noise)
-    ok = np.isfinite(y) & np.isfinite(X).all(axis=1) & np.isfinite(N).all(axis=1)
-    X, N, y, groups = X[ok], N[ok], y[ok], groups[ok]
-    keep = (sparse_terms(_residualise(X, N), _residualise(y[:, None], N)[:, 0], groups, settings)
-            if X.shape[1] else [])
-    if not keep:
-        record["note"] = ("nothing found: no driver's source explains the scoring half's "
-                          "residual better than none under cross-validation")
-        return record
-    q = (1 - settings.level) / 2
-    while True:  # terms whose bootstrap interval holds zero are dropped, the rest refitted
-        beta, draws, gamma = refit(X, N, y, groups, keep, settings)
-        lo, hi = np.quantile(draws, [q, 1 - q], axis=0)
-        weak = [k for k in range(len(keep)) if lo[k] <= 0 <= hi[k]]
-        if not weak:
-            break
-        keep = [j for k, j in enumerate(keep) if k not in weak]
-        if not keep:
-            record["note"] = ("nothing found: the terms the lasso kept have bootstrap intervals "
-                              "that hold zero")
+                record["note"] = f"the replay with the sources fitted on the {half} half failed"
+                return record
+        fits.append(fit)
+        sims[half] = sim
+        record["folds"].append({"fit_on": half,
+                                "terms": [f"{labels[j][1]}~{labels[j][2]}" for j in fit.keep],
+                                "note": fit.note})
+    if settings.judge == "heldout":
+        final = fits[0]
+        before = cells.block_sse(fr, base, fr.heldout)
+        after = cells.block_sse(fr, sims["scoring"], fr.heldout)
+        point, lo, hi = cells.shrinkage_ci(before, after, w.weights, w.heldout_blocks,
+                                           settings.level)
+        j_before = cells.objective(fr, base, "heldout")["J"]
+        j_after = cells.objective(fr, sims["scoring"], "heldout")["J"]
+    else:
+        # each term set a half put forward is fitted on each half and judged on the other,
+        # against the library alone refitted on that half; the best is named if its CI, at a
+        # level corrected for the number of sets weighed, is above zero
+        ww = CF.whole_window(fr, base, engine)
+        before = CF.out_of_fold_sse(fr, library["scoring"], library["heldout"])
+        weighed = []
+        for keep in _candidates(fits):
+            on = {}
+            for half in ("scoring", "heldout"):
+                fit = _coefficients(fr, resid, responses, probes, fr.rows(half), w.noise, keep)
+                on[half] = _channels(_replay(ctx, _refitted(selected, probes, fit.gamma),
+                                             _source(fit, labels, X5, scale)))
+                if on[half] is None:
+                    on[half] = library[half]  # a term set the model cannot run explains nothing
+            after = CF.out_of_fold_sse(fr, on["scoring"], on["heldout"])
+            point, boot = cells.shrinkage_boot(before, after, ww.weights, ww.blocks)
+            weighed.append((float(point), keep, after, boot))
+            record["weighed"].append({"terms": [f"{labels[j][1]}~{labels[j][2]}" for j in keep],
+                                      "shrinkage": float(point)})
+        if not weighed:
+            why = dict.fromkeys(f.note.removeprefix("nothing found: ") for f in fits)
+            record["note"] = "nothing found on either half: " + "; ".join(why)
+            record["heldout_J"] = {"before": float(cells.j_from_sse(before[0].sum(0),
+                                                                     before[1].sum(0))),
+                                   "after": None, "noise": w.j_noise}
             return record
-    refitted = dict(selected)
-    for (name, z), g in zip(nuisance, gamma):
-        refitted[name] = _magnitude(name, z + float(g))
-    record["selected_refit"] = refitted
-    source = np.zeros((n, integrate.NS))
-    for k, (j, b) in enumerate(zip(keep, beta)):
+        point, keep, after, boot = max(weighed, key=lambda x: x[0])
+        lo, hi = cells.quantile_ci(boot, 1.0 - (1.0 - settings.level) / len(weighed))
+        final = _fit_terms(fr, resid, responses, probes, fr.rows("all"), w.noise, settings,
+                           keep=keep)
+        j_before = float(cells.j_from_sse(before[0].sum(0), before[1].sum(0)))
+        j_after = float(cells.j_from_sse(after[0].sum(0), after[1].sum(0)))
+    record.update({"heldout_J": {"before": j_before, "after": j_after, "noise": w.j_noise},
+                   "heldout_shrinkage": float(point), "ci_low": float(lo),
+                   "ci_high": float(hi)})
+    if not final.keep:
+        record["note"] = final.note
+        return record
+    record["selected_refit"] = _refitted(selected, probes, final.gamma)
+    q = (1 - settings.level) / 2
+    kept_by = {j: [f["fit_on"] for f, fit in zip(record["folds"], fits) if j in fit.keep]
+               for j in final.keep}
+    for k, (j, b) in enumerate(zip(final.keep, final.beta)):
         bi, balance, name = labels[j]
         per_unit = UNIT_FLUX[balance] / scale[name]
-        lo, hi = np.quantile(draws[:, k], [q, 1 - q]) * per_unit
-        source[:, bi] += b * per_unit * X5[name].to_numpy()
+        tlo, thi = np.quantile(final.draws[:, k], [q, 1 - q]) * per_unit
         record["terms"].append({
             "balance": balance, "driver": name, "driver_units": DRIVER_UNITS[name],
             "units": f"{dict(BALANCES)[balance]} per {DRIVER_UNITS[name]}",
-            "coefficient": float(b * per_unit), "ci_low": float(lo), "ci_high": float(hi),
-            "description": DRIVER_DESCRIPTIONS[name]})
+            "coefficient": float(b * per_unit), "ci_low": float(tlo), "ci_high": float(thi),
+            "kept_on": kept_by[j], "description": DRIVER_DESCRIPTIONS[name]})
+    source = _source(final, labels, X5, scale)
     for bi, (balance, units) in enumerate(BALANCES):
         if source[:, bi].any():
             record["fluxes"].append({"balance": balance, "units": units,
                                      "mean": float(source[:, bi].mean()),
                                      "min": float(source[:, bi].min()),
                                      "max": float(source[:, bi].max())})
-    after = _channels(_replay(ctx, refitted, source))
-    if after is None:
-        record["note"] = "the replay with the fitted sources failed"
-        return record
-    before_sse = cells.block_sse(fr, base, fr.heldout)
-    after_sse = cells.block_sse(fr, after, fr.heldout)
-    point, lo, hi = cells.shrinkage_ci(before_sse, after_sse, w.weights, w.heldout_blocks,
-                                       settings.level)
-    record.update({"heldout_J": {"before": cells.objective(fr, base, "heldout")["J"],
-                                 "after": cells.objective(fr, after, "heldout")["J"],
-                                 "noise": w.j_noise},
-                   "heldout_shrinkage": point, "ci_low": lo, "ci_high": hi})
     record["found"] = bool(lo > 0 and point >= settings.min_shrinkage)
     said = ", ".join(f"{t['balance']} ~ {t['driver']}" for t in record["terms"])
-    record["note"] = (f"found: {said} (held-out shrinkage {point:.1%}, CI {lo:.1%} to {hi:.1%})"
+    where = JUDGED[settings.judge]
+    record["note"] = (f"found: {said} ({where} shrinkage {point:.1%}, CI {lo:.1%} to {hi:.1%})"
                       if record["found"] else
-                      f"nothing found: the fitted terms ({said}) do not shrink the held-out gap "
-                      f"(shrinkage {point:.1%}, CI {lo:.1%} to {hi:.1%}; needed: CI above zero "
-                      f"and at least {settings.min_shrinkage:.0%})")
+                      f"nothing found: the fitted terms ({said}) do not shrink the gap where "
+                      f"the fit did not look ({where} shrinkage {point:.1%}, CI {lo:.1%} to "
+                      f"{hi:.1%}; needed: CI above zero and at least "
+                      f"{settings.min_shrinkage:.0%})")
     return record
 
 

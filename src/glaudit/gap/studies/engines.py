@@ -40,10 +40,12 @@ def declared(split: str) -> dict:
     return REPORTED_ENGINE if split == "reported" else SCORING_ENGINE
 
 
-def split_suffix(split: str, settings: Settings) -> str:
-    """``""`` when ``settings`` run the engine ``split`` was declared with (its own tables),
-    else the engine's :func:`name`: another engine's run never replaces a split's tables."""
-    return "" if engine_of(settings) == declared(split) else name(settings)
+def split_suffix(split: str, settings: Settings, declared_with: dict | None = None) -> str:
+    """``""`` when ``settings`` run the engine ``split`` was declared with (its own tables;
+    :func:`declared` unless the benchmark says ``declared_with``), else the engine's
+    :func:`name`: another engine's run never replaces a split's tables."""
+    engine = declared(split) if declared_with is None else declared_with
+    return "" if engine_of(settings) == engine else name(settings)
 
 
 def words(settings: Settings) -> str:
