@@ -150,6 +150,8 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
         source = D.driver_source(ctx, {truth[0]: truth[1]}) if truth else None
     except KeyError as exc:  # the window cannot compute the driver (no lamps, no pipe logged)
         row.update({"skipped": str(exc)})
+        cache.mkdir(parents=True, exist_ok=True)  # cached too: a split is complete when all are
+        atomic_write_text(target, json.dumps(runcache.jsonable(row), indent=1) + "\n")
         return row
     twin, _ = make_twin(ctx, {}, seed=case.seed, source=source, source_note=case.kind)
     t = time.perf_counter()
