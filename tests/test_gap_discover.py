@@ -3,6 +3,7 @@ twin with a withheld out-of-library term and on a null twin."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from glaudit import integrate
@@ -205,6 +206,16 @@ def test_the_cli_prints_what_was_found(capsys):
                                                 "ci_low": 0.08, "ci_high": 0.12}]})
     out = capsys.readouterr().out
     assert "heat source ~ radiation" in out and "0.1 W m-2 per W m-2" in out
+    assert "held-out shrinkage" in out  # a record without the judge is the stage before's
+    print_discovery({"ran": True, "found": True, "heldout_shrinkage": 0.4, "ci_low": 0.2,
+                     "ci_high": 0.6, "settings": {"judge": "crossfit"},
+                     "terms": [{"balance": "vapour", "driver": "night", "description": "night",
+                                "coefficient": 2e-5, "units": "kg m-2 s-1 per -",
+                                "ci_low": 1e-5, "ci_high": 3e-5,
+                                "kept_on": ["scoring", "heldout"]}]})
+    out = capsys.readouterr().out
+    assert "cross-fitted shrinkage" in out
+    assert "kept by the fit on the scoring and the heldout halves" in out
     print_discovery({"ran": False, "note": "not run: because"})
     assert "not run: because" in capsys.readouterr().out
     print_discovery(None)
@@ -227,3 +238,20 @@ def test_a_magnitude_from_the_fitting_coordinate_stays_in_range():
         for z in (-0.5, 0.0, 1e-17, 0.5, 1.0, 1.5):
             assert e.low <= D._magnitude(name, z) <= e.high
             e.check(D._magnitude(name, z))
+
+
+def test_the_discovery_headline_is_the_pool_of_the_committed_rows():
+    """gap_discovery_pooled is what --pool makes from the committed rows of every pooled split
+    under the current stage and the default engine, split by split."""
+    from glaudit import paths
+    from glaudit.gap.settings import Settings
+
+    B = _bench()
+    rows = B.current_rows(paths.ROOT / "runs" / "gap_discovery", Settings())
+    assert set(rows) == set(B.POOLED), "a pooled split has not run with the current code"
+    made = B.pooled(rows).set_index("split")
+    committed = pd.read_csv(paths.TABLES / "gap_discovery_pooled.csv").set_index("split")
+    assert list(made.index) == list(committed.index)
+    for col in ("driver_twins", "right", "asked", "asked_right", "null_twins",
+                "null_with_a_term"):
+        assert (made[col] == committed[col]).all(), col

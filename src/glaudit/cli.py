@@ -443,9 +443,12 @@ def print_discovery(found: dict | None) -> None:
           f"{found['ci_low']:.1%} to {found['ci_high']:.1%}; a hypothesis, not a library "
           f"effect):")
     for t in found["terms"]:
+        halves = t.get("kept_on") or []
+        kept = (f"; kept by the fit on the {' and the '.join(halves)} "
+                f"{'halves' if len(halves) > 1 else 'half'}") if halves else ""
         print(f"    {t['balance']} source ~ {t['driver']} ({t['description']}): "
               f"{t['coefficient']:.3g} {t['units']} (95 % CI {t['ci_low']:.3g} to "
-              f"{t['ci_high']:.3g})")
+              f"{t['ci_high']:.3g}{kept})")
 
 
 def cmd_reproduce(a) -> int:
