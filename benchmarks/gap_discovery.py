@@ -224,7 +224,9 @@ def _split_row(split: str, summary: pd.DataFrame) -> dict:
             "share": right["count"] / right["cases"] if right["cases"] else np.nan,
             "wilson_low": lo, "wilson_high": hi, "asked": int(asked["cases"]),
             "asked_right": int(asked["count"]), "null_twins": int(null["cases"]),
-            "null_with_a_term": int(null["count"])}
+            "null_with_a_term": int(null["count"]),
+            **{f"{kind}_{what}": int(s.loc[f"{kind}: right", col])
+               for kind in KINDS for what, col in (("right", "count"), ("cases", "cases"))}}
 
 
 def _pool_row(label: str, df: pd.DataFrame) -> dict:
@@ -233,7 +235,9 @@ def _pool_row(label: str, df: pd.DataFrame) -> dict:
     return {"split": label, "driver_twins": n, "right": k, "share": k / n if n else np.nan,
             "wilson_low": lo, "wilson_high": hi, "asked": int(df.asked.sum()),
             "asked_right": int(df.asked_right.sum()), "null_twins": int(df.null_twins.sum()),
-            "null_with_a_term": int(df.null_with_a_term.sum())}
+            "null_with_a_term": int(df.null_with_a_term.sum()),
+            **{f"{kind}_{what}": int(df[f"{kind}_{what}"].sum())
+               for kind in KINDS for what in ("right", "cases")}}
 
 
 def history() -> pd.DataFrame:

@@ -253,5 +253,5 @@ def test_the_discovery_headline_is_the_pool_of_the_committed_rows():
     committed = pd.read_csv(paths.TABLES / "gap_discovery_pooled.csv").set_index("split")
     assert list(made.index) == list(committed.index)
     for col in ("driver_twins", "right", "asked", "asked_right", "null_twins",
-                "null_with_a_term"):
+                "null_with_a_term", *(f"{k}_{w}" for k in B.KINDS for w in ("right", "cases"))):
         assert (made[col] == committed[col]).all(), col
