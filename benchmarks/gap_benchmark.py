@@ -61,6 +61,7 @@ from glaudit.gap.diagnose import Settings, diagnose
 from glaudit.gap.settings import SELECT_ON
 from glaudit.gap.studies import engines
 from glaudit.gap.twin import make_twin
+from glaudit.reproduce import committed_table
 from glaudit.safeio import atomic_write_text
 
 TUNING_PAIRS = (("vent_discharge", "sensor_offset_co2"), ("lamp_power", "sensor_lag_t"))
@@ -486,7 +487,7 @@ def select_on_comparison(rows: list[dict], settings: Settings) -> pd.DataFrame:
     from scipy.stats import binomtest
 
     split, commit, path = SELECT_ON_BASELINE
-    old = _committed_csv(commit, path)
+    old = committed_table(commit, path)
     new = pd.DataFrame(rows)
     keys = ["context", "seed", "label"]
     both = new.merge(old, on=keys, suffixes=("", "_heldout"))
@@ -564,17 +565,6 @@ def engine_comparison(rows: dict[str, list[dict]], settings: Settings) -> pd.Dat
                               "only_this_engine", "mcnemar_p"]]
 
 
-def _committed_csv(commit: str, path: str) -> pd.DataFrame:
-    """The table ``path`` as committed at ``commit`` (``git show``), so a result is read from
-    the commit that made it rather than from the working tree."""
-    import io
-    import subprocess
-
-    text = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=paths.ROOT, check=True,
-                          capture_output=True, text=True).stdout
-    return pd.read_csv(io.StringIO(text))
-
-
 def _proportion_row(label: str, hits: int, n: int) -> dict:
     from glaudit.stats import wilson_ci
 
@@ -590,7 +580,7 @@ def history() -> pd.DataFrame:
     last row pools each split's first report."""
     out = []
     for split, commit, path, what in REPORTED_AT:
-        s = _committed_csv(commit, path).set_index("metric")["value"]
+        s = committed_table(commit, path).set_index("metric")["value"]
         n = int(float(s["detectable_cases"]))
         hits = int(round(float(s["top1_accuracy_detectable"]) * n))
         out.append({**_proportion_row(split, hits, n), "commit": commit, "run": what,

@@ -70,6 +70,7 @@ from glaudit.gap.diagnose import Settings, diagnose
 from glaudit.gap.settings import SELECT_ON
 from glaudit.gap.studies import engines
 from glaudit.gap.twin import make_twin
+from glaudit.reproduce import committed_table
 from glaudit.safeio import atomic_write_text
 from glaudit.stats import wilson_ci
 
@@ -205,16 +206,6 @@ def summarise(rows: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def _committed_csv(commit: str, path: str) -> pd.DataFrame:
-    """The table ``path`` as committed at ``commit`` (``git show``)."""
-    import io
-    import subprocess
-
-    text = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=paths.ROOT, check=True,
-                          capture_output=True, text=True).stdout
-    return pd.read_csv(io.StringIO(text))
-
-
 def _split_row(split: str, summary: pd.DataFrame) -> dict:
     s = summary.set_index("metric")
     right, asked, null = (s.loc[m] for m in ("driver twins: right", "driver twins asked: right",
@@ -243,7 +234,7 @@ def _pool_row(label: str, df: pd.DataFrame) -> dict:
 def history() -> pd.DataFrame:
     """Each split's first report, read from the summary table committed then (``git show``),
     and their pool."""
-    df = pd.DataFrame([{**_split_row(split, _committed_csv(commit, path)), "commit": commit,
+    df = pd.DataFrame([{**_split_row(split, committed_table(commit, path)), "commit": commit,
                         "run": what} for split, commit, path, what in REPORTED_AT])
     pool = {**_pool_row("pooled: each split's first report", df), "commit": "",
             "run": f"{len(df)} splits"}

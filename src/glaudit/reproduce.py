@@ -52,6 +52,20 @@ def _rel(path: Path) -> str:
         return str(path.resolve())
 
 
+def committed_table(commit: str, path: str):
+    """The CSV table ``path`` (relative to the repository) as committed at ``commit``
+    (``git show``), as a DataFrame: a result read from the commit that made it rather than from
+    the working tree."""
+    import io
+    import subprocess
+
+    import pandas as pd
+
+    text = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=paths.ROOT, check=True,
+                          capture_output=True, text=True).stdout
+    return pd.read_csv(io.StringIO(text))
+
+
 def read_manifest(folder: Path) -> list[dict]:
     """The entries of ``folder/manifest.json`` (none when the folder has no manifest)."""
     mf = Path(folder) / "manifest.json"
