@@ -32,7 +32,10 @@ interrupted run resumes and a fresh clone re-tabulates without re-running.
 Windows (declared before any case ran): two per edition for AGC1, AGC2, AGC3-exp1 and AGC4,
 among the season windows whose inputs close and whose selection leaves room for one more effect
 (at most two of ``max_effects`` = 3 selected); and a second set of eight, declared after the
-first set's results (:data:`EXTRA_WINDOWS`, at 0.3 only).
+first set's results (:data:`EXTRA_WINDOWS`, at 0.3 only); and a ``targeted`` set whose factor
+per case is chosen from the intact fit so that the compensating magnitude lies inside the
+physical range and well away from the default (:data:`TARGET_SHARE`). The headline pools every
+set (each case's ``set`` is in the table, and the summary gives each set's own counts).
 
     GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_real_withheld.py
 
@@ -90,6 +93,19 @@ EXTRA_WINDOWS = ("agc1/deep_greens/d058/impute", "agc2/Reference/d029/impute",
                  "agc3-exp1/MondayLettuce/d043/impute", "agc3-exp2/Reference/d019/impute")
 EXTRA_FACTORS = (0.3,)
 TOLERANCE = 0.2
+#: A third set (``targeted``), declared before any of its cases ran, after the first two sets
+#: showed that a fixed factor mostly asks for a compensating magnitude beyond the physical range
+#: (clipped at the bound, so no library effect compensates exactly) or near the default (so the
+#: withheld window looks like the default model). Each case's factor is chosen from the intact
+#: window's fit so that the compensating magnitude lands at :data:`TARGET_SHARE` of the way
+#: from the effect's default to its upper bound (in the fitting coordinate): vent_discharge
+#: 0.805, co2_injection 2.15. Windows: every season window (``tables/gap_season_windows.csv``)
+#: not in the first two sets, whose inputs close (verdict not ``input_problem``), with at most
+#: two effects selected, whose intact compensating fit lies off its bounds, and whose factor
+#: (rounded to 0.01) withholds at least 20 % and leaves at least 5 % of the input.
+TARGET_SHARE = 0.7
+TARGET_FACTORS = (0.05, 0.8)
+SEASON_TABLE = "gap_season_windows.csv"
 
 
 def withheld(ctx: Context, kind: str, factor: float) -> Context:
@@ -114,6 +130,62 @@ def applies(ctx: Context, kind: str) -> str:
             and ctx.actions["co2_dos"].isna().all():
         return "CO2 follows a setpoint"
     return ""
+
+
+def target_magnitude(effect: str) -> float:
+    """The compensating magnitude a targeted case asks for: :data:`TARGET_SHARE` of the way from
+    ``effect``'s default to its upper bound, in the fitting coordinate (units of the effect)."""
+    e = E.get(effect)
+    z0 = e.to_unit(e.default)
+    return e.from_unit(z0 + TARGET_SHARE * (1.0 - z0))
+
+
+def targeted_factor(intact: Diagnosis, kind: str) -> tuple[float | None, str]:
+    """The factor of a targeted case on a window with diagnosis ``intact`` (intact fit / target
+    magnitude, rounded to 0.01), or None with the reason the window is not eligible."""
+    effect = KINDS[kind][1]
+    if intact.verdict.effect == "input_problem":
+        return None, "inputs do not close"
+    if len(intact.selected_values) > 2:
+        return None, "three effects selected"
+    try:
+        before = intact.candidate(effect)
+    except KeyError:
+        return None, f"{effect} not a candidate"
+    if before.at_bound is not None:
+        return None, f"intact {effect} fit at a bound"
+    factor = round(before.magnitude / target_magnitude(effect), 2)
+    lo, hi = TARGET_FACTORS
+    if not lo <= factor <= hi:
+        return None, f"factor {factor:g} outside [{lo:g}, {hi:g}]"
+    return factor, ""
+
+
+def targeted_cases(store, settings: Settings, cache: Path) -> list[tuple[str, str, float]]:
+    """The targeted set's cases (window, kind, factor), by the rule of :data:`TARGET_SHARE`."""
+    used = set(WINDOWS) | set(EXTRA_WINDOWS)
+    season = pd.read_csv(paths.TABLES / SEASON_TABLE)
+    out = []
+    for cid in season.context:
+        if cid in used:
+            continue
+        ctx = season_context(store, cid)
+        intact = intact_diagnosis(ctx, settings, cache)
+        for kind in KINDS:
+            if applies(ctx, kind):
+                continue
+            factor, _ = targeted_factor(intact, kind)
+            if factor is not None:
+                out.append((cid, kind, factor))
+    return out
+
+
+def all_cases(store, settings: Settings, cache: Path) -> list[tuple[str, str, str, float]]:
+    """Every case as (set, window, kind, factor): the ``first`` set (:data:`WINDOWS` at
+    :data:`FACTORS`), the ``second`` (:data:`EXTRA_WINDOWS`) and the ``targeted`` one."""
+    return [("first", c, k, f) for f in FACTORS for c in WINDOWS for k in KINDS] + \
+        [("second", c, k, f) for f in EXTRA_FACTORS for c in EXTRA_WINDOWS for k in KINDS] + \
+        [("targeted", c, k, f) for c, k, f in targeted_cases(store, settings, cache)]
 
 
 def heldout_j(ctx: Context, values: dict) -> float:
@@ -274,6 +346,18 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
                     "wilson_low": lo, "wilson_high": hi})
     out.append({"metric": "editions", "count": ran.source.nunique(), "cases": len(ran),
                 "share": np.nan, "wilson_low": np.nan, "wilson_high": np.nan})
+    if "set" in ran:
+        for name, g in ran.groupby("set", sort=False):
+            for label, part, col in ((f"top-1, evident cases, {name} set",
+                                      g[g.evident.astype(bool)], "top1"),
+                                     (f"magnitude within 20 %, {name} set",
+                                      g[g.magnitude_measurable.astype(bool)],
+                                      "magnitude_within")):
+                k, n = int(part[col].astype(bool).sum()), len(part)
+                lo, hi = wilson_ci(k, n)
+                out.append({"metric": label, "count": k, "cases": n,
+                            "share": k / n if n else np.nan, "wilson_low": lo,
+                            "wilson_high": hi})
     return pd.DataFrame(out)
 
 
@@ -296,14 +380,20 @@ def main() -> None:
                     help="the engine with the energy gate (Settings.energy_gate, default on; "
                          "glaudit.gap.energy); another engine than the default writes "
                          "gap_real_withheld_<engine> tables")
+    ap.add_argument("--list", action="store_true",
+                    help="print the cases (set, window, kind, factor) and stop")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on, energy_gate=a.energy_gate)
     suffix, label = engines.suffix(settings), engines.label(settings)
     store = open_store()
-    todo = [(c, k, f) for f in FACTORS for c in WINDOWS for k in KINDS] + \
-        [(c, k, f) for f in EXTRA_FACTORS for c in EXTRA_WINDOWS for k in KINDS]
-    rows = [run_case(c, k, f, store, settings, Path(a.cache))
-            for c, k, f in tqdm(todo, desc="withheld real windows")]
+    sets = all_cases(store, settings, Path(a.cache))
+    if a.list:
+        for name, c, k, f in sets:
+            print(name, c, k, f"{f:g}")
+        return
+    todo = [(c, k, f) for _, c, k, f in sets]
+    rows = [{"set": name, **run_case(c, k, f, store, settings, Path(a.cache))}
+            for name, c, k, f in tqdm(sets, desc="withheld real windows")]
     df = pd.DataFrame(rows)
     summary = summarise(df)
     if not a.no_artifacts:

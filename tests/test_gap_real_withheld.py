@@ -1,0 +1,78 @@
+"""The real-withheld benchmark's case rules (benchmarks/gap_real_withheld.py): the targeted
+set's factor and eligibility, and the per-set summary."""
+import importlib.util
+import sys
+from types import SimpleNamespace
+
+import pandas as pd
+import pytest
+
+from glaudit import paths
+from glaudit.gap import effects as E
+
+
+@pytest.fixture(scope="module")
+def B():
+    spec = importlib.util.spec_from_file_location(
+        "gap_real_withheld", paths.ROOT / "benchmarks" / "gap_real_withheld.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["gap_real_withheld"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _intact(verdict="unexplained", selected=None, magnitude=0.2, at_bound=None,
+            effect="vent_discharge"):
+    cand = SimpleNamespace(effect=effect, magnitude=magnitude, at_bound=at_bound)
+
+    def candidate(name):
+        if name != effect:
+            raise KeyError(name)
+        return cand
+    return SimpleNamespace(verdict=SimpleNamespace(effect=verdict),
+                           selected_values=selected or {}, candidate=candidate)
+
+
+def test_target_lies_inside_the_range_above_the_default(B):
+    for effect in ("vent_discharge", "co2_injection"):
+        e = E.get(effect)
+        t = B.target_magnitude(effect)
+        assert e.default < t < e.high and e.at_bound(t) is None
+    assert B.target_magnitude("vent_discharge") == pytest.approx(0.805, abs=1e-3)
+    assert B.target_magnitude("co2_injection") == pytest.approx(2.15, abs=0.01)
+
+
+def test_targeted_factor_puts_the_compensating_fit_at_the_target(B):
+    factor, why = B.targeted_factor(_intact(magnitude=0.25), "vent")
+    assert why == "" and factor == round(0.25 / B.target_magnitude("vent_discharge"), 2)
+    assert 0.25 / factor == pytest.approx(B.target_magnitude("vent_discharge"), rel=0.02)
+
+
+@pytest.mark.parametrize("intact, reason", [
+    (_intact(verdict="input_problem"), "inputs do not close"),
+    (_intact(selected={"a": 1, "b": 2, "c": 3}), "three effects selected"),
+    (_intact(at_bound="low"), "at a bound"),
+    (_intact(magnitude=0.7), "outside"),       # withholds less than 20 %
+    (_intact(magnitude=0.03), "outside"),      # would leave less than 5 % of the input
+    (_intact(effect="leakage"), "not a candidate"),
+])
+def test_targeted_factor_refuses_ineligible_windows(B, intact, reason):
+    factor, why = B.targeted_factor(intact, "vent")
+    assert factor is None and reason in why
+
+
+def test_summary_pools_every_set_and_gives_each_its_own(B):
+    row = dict(skipped="", source="agc2", machinery_unchanged=True, magnitude_measurable=True)
+    df = pd.DataFrame([{**row, "set": "first", "evident": True, "top1": False,
+                        "magnitude_within": True},
+                       {**row, "set": "targeted", "evident": True, "top1": True,
+                        "magnitude_within": False},
+                       {**row, "set": "targeted", "evident": False, "top1": False,
+                        "magnitude_within": True}])
+    s = B.summarise(df).set_index("metric")
+    assert (s.loc["top-1, evident cases", "count"], s.loc["top-1, evident cases", "cases"]) \
+        == (1, 2)
+    assert s.loc["top-1, evident cases, first set", "count"] == 0
+    assert s.loc["top-1, evident cases, targeted set", "count"] == 1
+    assert s.loc["top-1, evident cases, targeted set", "cases"] == 1
+    assert s.loc["magnitude within 20 %, targeted set", "cases"] == 2
