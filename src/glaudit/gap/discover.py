@@ -188,6 +188,19 @@ def _stack_blocks(fr: cells.Frame, rows: np.ndarray) -> np.ndarray:
     return np.concatenate([fr.block[rows & fr.valid[c]] for c in cells.J_CHANNELS])
 
 
+def _design(fr: cells.Frame, resid: dict, columns: list, rows: np.ndarray,
+            sd: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The stacked least-squares problem on ``rows``: the residual ``y``, the matrix whose
+    columns are the stacked ``columns`` (each a channel -> hourly response mapping) and each
+    row's block, kept where ``y`` and every column are finite."""
+    y = _stack(fr, resid, rows, sd)
+    groups = _stack_blocks(fr, rows)
+    A = (np.column_stack([_stack(fr, d, rows, sd) for d in columns]) if columns
+         else np.zeros((len(y), 0)))
+    ok = np.isfinite(y) & np.isfinite(A).all(axis=1)
+    return y[ok], A[ok], groups[ok]
+
+
 # ------------------------------------------------------------------------ the fit
 def _one_se_alpha(model) -> float:
     """The largest alpha whose cross-validated error is within one standard error of the
@@ -296,14 +309,8 @@ def _fit_terms(fr, resid: dict, responses: list, probes: list, rows: np.ndarray,
     """The sparse fit on ``rows`` (the lasso chooses the columns unless ``keep`` is given), its
     least-squares refit with the selected effects, and the pruning of terms whose bootstrap
     interval holds zero."""
-    y = _stack(fr, resid, rows, sd)
-    groups = _stack_blocks(fr, rows)
-    X = (np.column_stack([_stack(fr, d, rows, sd) for d in responses]) if responses
-         else np.zeros((len(y), 0)))
-    N = (np.column_stack([_stack(fr, d, rows, sd) for _, _, d in probes]) if probes
-         else np.zeros((len(y), 0)))
-    ok = np.isfinite(y) & np.isfinite(X).all(axis=1) & np.isfinite(N).all(axis=1)
-    X, N, y, groups = X[ok], N[ok], y[ok], groups[ok]
+    y, A, groups = _design(fr, resid, list(responses) + [d for _, _, d in probes], rows, sd)
+    X, N = A[:, :len(responses)], A[:, len(responses):]
     empty = _Fit([], np.zeros(0), np.zeros((0, 0)), np.zeros(0))
     if keep is None:
         keep = (sparse_terms(_residualise(X, N), _residualise(y[:, None], N)[:, 0], groups,
@@ -331,10 +338,7 @@ def _library_refit(fr, resid: dict, probes: list, rows: np.ndarray, sd: dict) ->
     least squares on their responses): the library's own best on those rows."""
     if not probes:
         return np.zeros(0)
-    y = _stack(fr, resid, rows, sd)
-    N = np.column_stack([_stack(fr, d, rows, sd) for _, _, d in probes])
-    ok = np.isfinite(y) & np.isfinite(N).all(axis=1)
-    return np.linalg.lstsq(N[ok], y[ok], rcond=None)[0]
+    return _coefficients(fr, resid, [], probes, rows, sd, []).gamma
 
 
 def _refitted(selected: dict, probes: list, gamma: np.ndarray) -> dict:
@@ -368,11 +372,9 @@ def _coefficients(fr, resid: dict, responses: list, probes: list, rows: np.ndarr
     """The least-squares coefficients of the columns ``keep`` with the selected effects' shifts
     on ``rows`` (no lasso, no pruning, no bootstrap: a term set's fit on one half, to be judged
     on the other)."""
-    y = _stack(fr, resid, rows, sd)
-    A = np.column_stack([_stack(fr, responses[j], rows, sd) for j in keep] +
-                        [_stack(fr, d, rows, sd) for _, _, d in probes])
-    ok = np.isfinite(y) & np.isfinite(A).all(axis=1)
-    coef = np.linalg.lstsq(A[ok], y[ok], rcond=None)[0]
+    y, A, _ = _design(fr, resid, [responses[j] for j in keep] + [d for _, _, d in probes],
+                      rows, sd)
+    coef = np.linalg.lstsq(A, y, rcond=None)[0]
     return _Fit(list(keep), coef[:len(keep)], np.zeros((0, len(keep))), coef[len(keep):])
 
 
