@@ -109,9 +109,19 @@ def test_discovery_names_a_withheld_night_humidifier_and_nothing_on_a_null_twin(
     assert before["found"] and len(before["folds"]) == 1 and not before["weighed"]
     assert (before["terms"][0]["balance"], before["terms"][0]["driver"]) == ("vapour", "night")
 
+    # the oracle: the true term set weighed as the stage weighs the sets it proposes
+    best = max(found["weighed"], key=lambda x: x["shrinkage"])
+    pairs = [tuple(t.split("~")) for t in best["terms"]]
+    assert D.judge_terms(twin, {}, pairs)["shrinkage"] == pytest.approx(best["shrinkage"])
+    oracle = D.judge_terms(twin, {}, [("vapour", "night")])
+    assert oracle["passes"] and oracle["ci_low"] > 0 and oracle["terms"] == ["vapour~night"]
+
     null, _ = make_twin(ctx, {}, seed=40019)
     nothing = D.discover(null, {})
     assert not nothing["found"] and nothing["note"].startswith("nothing found")
+    # on the null twin the same term is no better than the library alone
+    assert not D.judge_terms(null, {}, [("vapour", "night")])["passes"]
+    assert D.judge_terms(null, {}, [("vapour", "no_such_driver")])["note"].startswith("a term")
 
 
 def test_an_unknown_judge_is_refused():

@@ -378,6 +378,117 @@ def _coefficients(fr, resid: dict, responses: list, probes: list, rows: np.ndarr
     return _Fit(list(keep), coef[:len(keep)], np.zeros((0, len(keep))), coef[len(keep):])
 
 
+# ------------------------------------------------------------------------ the window's problem
+@dataclass
+class _Problem:
+    """What every fit and judgement on one window shares: the prepared window (frame, noise),
+    the selection and its replay (``base``: hourly channels), the drivers on the 5-min grid
+    (``X5``) with their rms ``scale``, each term's response (``responses``, ``labels``:
+    (balance index, balance, driver)), the selected effects' probes and the residual."""
+
+    ctx: Context
+    w: object
+    selected: dict
+    base_run: object
+    base: dict
+    X5: pd.DataFrame
+    scale: dict
+    responses: list
+    labels: list
+    probes: list
+    resid: dict
+
+    @property
+    def frame(self):
+        return self.w.frame
+
+
+def _problem(ctx: Context, selected: dict, engine: Settings,
+             only: list | None = None) -> _Problem | None:
+    """The problem of one window on top of ``selected``, with a response for every (balance,
+    driver) term, or for the terms in ``only`` ((balance, driver) pairs) in that order; None
+    when the replay with the selection fails."""
+    w = prepare(ctx, engine)
+    base_run = _replay(ctx, selected, None)
+    base = _channels(base_run)
+    if base is None:
+        return None
+    X5 = drivers(ctx, base_run.states)
+    names = list(X5.columns)
+    scale = {n: float(np.sqrt(np.mean(X5[n].to_numpy() ** 2))) or 1.0 for n in names}
+    index = {b: k for k, (b, _) in enumerate(BALANCES)}
+    pairs = ([(b, n) for b, _ in BALANCES for n in names] if only is None
+             else [(b, n) for b, n in only if n in scale])
+    responses, labels = [], []
+    for balance, name in pairs:
+        b = index[balance]
+        src = np.zeros((len(X5), integrate.NS))
+        src[:, b] = UNIT_FLUX[balance] * X5[name].to_numpy() / scale[name]
+        sim = _channels(_replay(ctx, selected, src))
+        if sim is not None:
+            responses.append({c: sim[c] - base[c] for c in cells.J_CHANNELS})
+            labels.append((b, balance, name))
+    probes = _probes(ctx, selected, base)
+    resid = {c: w.frame.obs[c] - base[c] for c in cells.J_CHANNELS}
+    return _Problem(ctx, w, selected, base_run, base, X5, scale, responses, labels, probes, resid)
+
+
+def _library(p: _Problem, half: str) -> dict | None:
+    """The hourly channels of the selection alone, its magnitudes refitted on ``half`` (what a
+    term set is weighed against in the cross-fit); None when that replay fails."""
+    if not p.probes:
+        return p.base
+    gamma = _library_refit(p.frame, p.resid, p.probes, p.frame.rows(half), p.w.noise)
+    return _channels(_replay(p.ctx, _refitted(p.selected, p.probes, gamma), None))
+
+
+def _weigh(p: _Problem, keep: list, library: dict) -> tuple:
+    """The out-of-fold block SSE of the term set ``keep`` (indices into the responses): fitted
+    on each half with the selection's shifts and replayed, each half's hours predicted by the
+    fit on the other (a set the model cannot run explains nothing: the library's instead)."""
+    on = {}
+    for half in ("scoring", "heldout"):
+        fit = _coefficients(p.frame, p.resid, p.responses, p.probes, p.frame.rows(half),
+                            p.w.noise, keep)
+        on[half] = _channels(_replay(p.ctx, _refitted(p.selected, p.probes, fit.gamma),
+                                     _source(fit, p.labels, p.X5, p.scale)))
+        if on[half] is None:
+            on[half] = library[half]
+    return CF.out_of_fold_sse(p.frame, on["scoring"], on["heldout"])
+
+
+def judge_terms(ctx: Context, selected: dict, terms: list, engine: Settings = Settings(),
+                settings: DiscoverySettings = DiscoverySettings()) -> dict:
+    """The cross-fitted judgement of one given term set (``terms``: (balance, driver) pairs) on
+    top of ``selected``, as the stage weighs every set it proposes: fitted on each half,
+    judged out of fold against the selection alone refitted on the same half. Its shrinkage of
+    the out-of-fold J with a block-bootstrap CI at ``settings.level`` (one set, so no
+    correction), and whether it passes the stage's bar (CI above zero, shrinkage at least
+    ``min_shrinkage``). On a driver twin with the true terms this is the case's oracle: whether
+    the stage could find the truth were it proposed."""
+    out = {"terms": [f"{b}~{n}" for b, n in terms], "shrinkage": None, "ci_low": None,
+           "ci_high": None, "passes": False, "note": ""}
+    p = _problem(ctx, dict(selected or {}), engine, only=list(terms))
+    if p is None:
+        out["note"] = "the replay with the selected effects failed"
+        return out
+    if len(p.responses) != len(terms):
+        out["note"] = "a term's driver cannot be computed or its replay failed"
+        return out
+    library = {half: _library(p, half) for half in ("scoring", "heldout")}
+    if any(v is None for v in library.values()):
+        out["note"] = "the replay with the selection refitted on a half failed"
+        return out
+    ww = CF.whole_window(p.frame, p.base, engine)
+    before = CF.out_of_fold_sse(p.frame, library["scoring"], library["heldout"])
+    after = _weigh(p, list(range(len(terms))), library)
+    point, boot = cells.shrinkage_boot(before, after, ww.weights, ww.blocks)
+    lo, hi = cells.quantile_ci(boot, settings.level)
+    out.update({"shrinkage": float(point), "ci_low": float(lo), "ci_high": float(hi),
+                "passes": bool(lo > 0 and point >= settings.min_shrinkage)})
+    return out
+
+
 # ------------------------------------------------------------------------ the stage
 def discover(ctx: Context, selected: dict | None = None, engine: Settings = Settings(),
              settings: DiscoverySettings = DiscoverySettings()) -> dict:
@@ -386,41 +497,24 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
     flux each balance is estimated to miss and the shrinkage where the fit did not look, or
     why nothing was found. Units: coefficients in the balance's units per driver unit."""
     selected = dict(selected or {})
-    w = prepare(ctx, engine)
-    fr = w.frame
-    base_run = _replay(ctx, selected, None)
-    base = _channels(base_run)
     record = {"ran": True, "method": METHODS[settings.judge],
               "settings": asdict(settings), "selected": selected, "selected_refit": selected,
               "found": False, "terms": [], "folds": [], "weighed": [],
               "fluxes": [], "heldout_J": None, "heldout_shrinkage": None, "ci_low": None,
               "ci_high": None, "note": ""}
-    if base is None:
+    p = _problem(ctx, selected, engine)
+    if p is None:
         record["note"] = "the replay with the selected effects failed"
         return record
-    X5 = drivers(ctx, base_run.states)
-    names = list(X5.columns)
-    scale = {n: float(np.sqrt(np.mean(X5[n].to_numpy() ** 2))) or 1.0 for n in names}
-    responses, labels = [], []
-    for b, (balance, _) in enumerate(BALANCES):
-        for name in names:
-            src = np.zeros((len(X5), integrate.NS))
-            src[:, b] = UNIT_FLUX[balance] * X5[name].to_numpy() / scale[name]
-            sim = _channels(_replay(ctx, selected, src))
-            if sim is not None:
-                responses.append({c: sim[c] - base[c] for c in cells.J_CHANNELS})
-                labels.append((b, balance, name))
-    probes = _probes(ctx, selected, base)
-    resid = {c: fr.obs[c] - base[c] for c in cells.J_CHANNELS}
+    w, fr, base, X5, scale = p.w, p.frame, p.base, p.X5, p.scale
+    responses, labels, probes, resid = p.responses, p.labels, p.probes, p.resid
     fit_on = ("scoring",) if settings.judge == "heldout" else ("scoring", "heldout")
     fits, sims, library = [], {}, {}
     for half in fit_on:
         fit = _fit_terms(fr, resid, responses, probes, fr.rows(half), w.noise, settings)
         if settings.judge == "crossfit":
             # what the terms are weighed against: the library alone, refitted on the same half
-            library[half] = (_channels(_replay(ctx, _refitted(
-                selected, probes, _library_refit(fr, resid, probes, fr.rows(half), w.noise)),
-                None)) if probes else base)
+            library[half] = _library(p, half)
             if library[half] is None:
                 record["note"] = f"the replay with the selection refitted on the {half} half failed"
                 return record
@@ -452,14 +546,7 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
         before = CF.out_of_fold_sse(fr, library["scoring"], library["heldout"])
         weighed = []
         for keep in _candidates(fits):
-            on = {}
-            for half in ("scoring", "heldout"):
-                fit = _coefficients(fr, resid, responses, probes, fr.rows(half), w.noise, keep)
-                on[half] = _channels(_replay(ctx, _refitted(selected, probes, fit.gamma),
-                                             _source(fit, labels, X5, scale)))
-                if on[half] is None:
-                    on[half] = library[half]  # a term set the model cannot run explains nothing
-            after = CF.out_of_fold_sse(fr, on["scoring"], on["heldout"])
+            after = _weigh(p, keep, library)
             point, boot = cells.shrinkage_boot(before, after, ww.weights, ww.blocks)
             weighed.append((float(point), keep, after, boot))
             record["weighed"].append({"terms": [f"{labels[j][1]}~{labels[j][2]}" for j in keep],
