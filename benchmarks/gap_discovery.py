@@ -50,6 +50,16 @@ resumes.
     GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_discovery.py
 
 Last lines: ``discovery right:`` (driver twins) and ``null twins with a term:``.
+
+**The oracle** (``--oracle``, table ``gap_discovery_oracle``; defined in this commit after the
+pooled splits had run, and before any oracle was computed): on each driver twin of the pooled
+splits, the true term is weighed on top of the diagnosis's selection exactly as the stage weighs
+the sets its lasso proposes (:func:`glaudit.gap.discover.judge_terms`). A twin is *observable*
+when the true term passes the stage's bar; where it does not (a source within noise, or one a
+library effect reproduces on that window, such as a lamp CO2 source where the logged dose runs
+with the lamps), the right answer is "nothing found" and the stage cannot be faulted for it.
+The headline stays the pool over all driver twins; the oracle says which misses the data could
+have settled. Last line with ``--oracle``: ``discovery right (observable, pooled):``.
 """
 from __future__ import annotations
 
@@ -136,6 +146,71 @@ def cases(split: str) -> list[Case]:
                 out.append(Case(split, ctx, kind, seed))
                 seed += 1
     return out
+
+
+def oracle_case(case: Case, store, settings: Settings, cache: Path) -> dict:
+    """The case's oracle (:func:`glaudit.gap.discover.judge_terms`): the twin's true term,
+    weighed on top of the diagnosis's selection as the stage weighs every set it proposes. The
+    twin is *observable* when that passes the stage's bar (CI above zero, shrinkage at least
+    ``min_shrinkage``): the stage could find the truth were it proposed. A property of the case
+    and of the judge, not of the lasso's proposal. Cached under ``<cache>/oracle/`` by the
+    case's key."""
+    target = cache / "oracle" / f"{case.key(settings)}.json"
+    if target.is_file():
+        return json.loads(target.read_text())
+    row = {"split": case.split, "context": case.context, "kind": case.kind, "seed": case.seed}
+    truth = KINDS[case.kind]
+    ctx = load_context(store, case.context)
+    try:
+        source = D.driver_source(ctx, {truth[0]: truth[1]})
+    except KeyError as exc:
+        row.update({"skipped": str(exc)})
+    else:
+        twin, _ = make_twin(ctx, {}, seed=case.seed, source=source, source_note=case.kind)
+        diag = diagnose(twin, settings, progress=False)
+        o = D.judge_terms(twin, diag.selected_values, [truth[0]], settings)
+        row.update({"skipped": "", "selected": ";".join(
+                        f"{k}={v:.4g}" for k, v in diag.selected_values.items()),
+                    "oracle_shrinkage": o["shrinkage"],
+                    "oracle_ci_low": o["ci_low"], "oracle_ci_high": o["ci_high"],
+                    "observable": o["passes"], "oracle_note": o["note"]})
+    target.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(target, json.dumps(runcache.jsonable(row), indent=1) + "\n")
+    return row
+
+
+def oracle_table(rows_by_split: dict[str, list[dict]], store, settings: Settings,
+                 cache: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Every driver twin of the pooled splits with its oracle beside its result, and per split
+    and pooled: observable twins, right among them and among the rest (Wilson 95 % CIs)."""
+    from tqdm import tqdm
+
+    rows = []
+    todo = [(split, r) for split, rs in rows_by_split.items() for r in rs
+            if r["kind"] != "null" and not r.get("skipped")]
+    for split, r in tqdm(todo, desc="oracles"):
+        case = Case(split, r["context"], r["kind"], int(r["seed"]))
+        o = oracle_case(case, store, settings, cache / split)
+        rows.append({**{k: r[k] for k in ("split", "context", "kind", "seed", "asked",
+                                          "found", "right", "terms")}, **o,
+                     # the oracle re-diagnoses the twin: its selection must be the row's
+                     "same_selection": o.get("selected") == r.get("selected")})
+    df = pd.DataFrame(rows)
+    out = []
+    for label, g in [*df.groupby("split", sort=False), (f"pooled: {df.split.nunique()} splits",
+                                                        df)]:
+        obs, rest = g[g.observable.astype(bool)], g[~g.observable.astype(bool)]
+        k, n = int(obs.right.astype(bool).sum()), len(obs)
+        lo, hi = wilson_ci(k, n) if n else (np.nan, np.nan)
+        out.append({"split": label, "driver_twins": len(g), "observable": n,
+                    "observable_right": k, "share": k / n if n else np.nan, "wilson_low": lo,
+                    "wilson_high": hi, "unobservable": len(rest),
+                    "unobservable_right": int(rest.right.astype(bool).sum()),
+                    "unobservable_nothing_found": int((~rest.found.astype(bool)).sum()),
+                    **{f"{kind}_observable": int((obs.kind == kind).sum()) for kind in KINDS},
+                    **{f"{kind}_observable_right": int(obs[obs.kind == kind].right
+                                                       .astype(bool).sum()) for kind in KINDS}})
+    return df, pd.DataFrame(out)
 
 
 def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
@@ -303,8 +378,39 @@ def main() -> None:
     ap.add_argument("--pool", action="store_true",
                     help="run no case: write the pooled headline and the history from the "
                          "cached rows of every pooled split")
+    ap.add_argument("--oracle", action="store_true",
+                    help="run the true term's oracle on every driver twin of the pooled splits "
+                         "(cached) and write gap_discovery_oracle; no case is run")
     a = ap.parse_args()
     settings = Settings(n_jobs=a.n_jobs, select_on=a.select_on, energy_gate=a.energy_gate)
+    if a.oracle:
+        rows = current_rows(Path(a.cache), settings)
+        if set(rows) != set(POOLED):
+            raise SystemExit("oracle: the pooled splits have not all run with the current code")
+        cases_df, table = oracle_table(rows, open_store(), settings, Path(a.cache))
+        if not a.no_artifacts:
+            from glaudit.reproduce import Artifacts
+
+            sfx = engines.suffix(settings)
+            art = Artifacts(paths.FIGURES, paths.TABLES, "benchmarks/gap_discovery.py",
+                            "paper")
+            art.table(cases_df, "gap:discovery_oracle" + sfx, "gap_discovery_oracle" + sfx,
+                      caption="Discovery's driver twins with the oracle of their true term "
+                              "(weighed as the stage weighs a proposed set)"
+                              + engines.label(settings))
+            art.table(table, "gap:discovery_oracle" + sfx,
+                      "gap_discovery_oracle" + sfx + "_summary",
+                      caption="Discovery on the observable driver twins (the true term passes "
+                              "the stage's judge), per split and pooled, with Wilson 95 % CIs"
+                              + engines.label(settings))
+        print(cases_df[["split", "context", "kind", "seed", "right", "oracle_shrinkage",
+                        "oracle_ci_low", "observable"]].to_string(index=False))
+        print(table.to_string(index=False))
+        last = table.iloc[-1]
+        print(f"discovery right (observable, pooled): {int(last['observable_right'])}/"
+              f"{int(last['observable'])} = {last['share']:.2f} (Wilson 95 % CI "
+              f"{last['wilson_low']:.2f}-{last['wilson_high']:.2f})")
+        return
     if a.pool:
         table = write_pool(Path(a.cache), settings)
         if table is None:
