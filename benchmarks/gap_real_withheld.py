@@ -392,7 +392,9 @@ def main() -> None:
             print(name, c, k, f"{f:g}")
         return
     todo = [(c, k, f) for _, c, k, f in sets]
-    rows = [{"set": name, **run_case(c, k, f, store, settings, Path(a.cache))}
+    rows = [{"set": name, "target_magnitude": target_magnitude(KINDS[k][1])
+             if name == "targeted" else np.nan,
+             **run_case(c, k, f, store, settings, Path(a.cache))}
             for name, c, k, f in tqdm(sets, desc="withheld real windows")]
     df = pd.DataFrame(rows)
     summary = summarise(df)

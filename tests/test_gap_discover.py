@@ -265,3 +265,27 @@ def test_the_discovery_headline_is_the_pool_of_the_committed_rows():
     for col in ("driver_twins", "right", "asked", "asked_right", "null_twins",
                 "null_with_a_term", *(f"{k}_{w}" for k in B.KINDS for w in ("right", "cases"))):
         assert (made[col] == committed[col]).all(), col
+
+
+def test_the_oracle_table_counts_right_among_observable_twins(monkeypatch, tmp_path):
+    B = _bench()
+    verdicts = {41001: True, 41002: True, 41003: False, 41004: False}
+
+    def fake_oracle(case, store, settings, cache):
+        return {"skipped": "", "selected": "x=1", "oracle_shrinkage": 0.3,
+                "observable": verdicts[case.seed]}
+    monkeypatch.setattr(B, "oracle_case", fake_oracle)
+    row = dict(split="development", context="c", kind="solar_heat", asked=True,
+               terms="", selected="x=1", skipped="")
+    rows = {"development": [{**row, "seed": 41001, "right": True, "found": True},
+                            {**row, "seed": 41002, "right": False, "found": True},
+                            {**row, "seed": 41003, "right": False, "found": False},
+                            {**row, "seed": 41004, "right": True, "found": True},
+                            {**row, "seed": 41005, "kind": "null", "right": False,
+                             "found": False}]}
+    cases, table = B.oracle_table(rows, None, None, tmp_path)
+    assert len(cases) == 4 and cases.same_selection.all()   # null twins have no oracle
+    pool = table.iloc[-1]
+    assert (pool.observable, pool.observable_right, pool.unobservable) == (2, 1, 2)
+    assert (pool.unobservable_right, pool.unobservable_nothing_found) == (1, 1)
+    assert pool.solar_heat_observable == 2 and pool.share == 0.5
