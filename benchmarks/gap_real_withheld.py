@@ -99,7 +99,7 @@ TOLERANCE = 0.2
 #: withheld window looks like the default model). Each case's factor is chosen from the intact
 #: window's fit so that the compensating magnitude lands at :data:`TARGET_SHARE` of the way
 #: from the effect's default to its upper bound (in the fitting coordinate): vent_discharge
-#: 0.805, co2_injection 2.15. Windows: every season window (``tables/gap_season_windows.csv``)
+#: 0.805, co2_injection 2.16. Windows: every season window (``tables/gap_season_windows.csv``)
 #: not in the first two sets, whose inputs close (verdict not ``input_problem``), with at most
 #: two effects selected, whose intact compensating fit lies off its bounds, and whose factor
 #: (rounded to 0.01) withholds at least 20 % and leaves at least 5 % of the input.

@@ -39,7 +39,7 @@ def test_target_lies_inside_the_range_above_the_default(B):
         t = B.target_magnitude(effect)
         assert e.default < t < e.high and e.at_bound(t) is None
     assert B.target_magnitude("vent_discharge") == pytest.approx(0.805, abs=1e-3)
-    assert B.target_magnitude("co2_injection") == pytest.approx(2.15, abs=0.01)
+    assert B.target_magnitude("co2_injection") == pytest.approx(2.158, abs=1e-3)
 
 
 def test_targeted_factor_puts_the_compensating_fit_at_the_target(B):
