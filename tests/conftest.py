@@ -12,6 +12,21 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def load_script(relpath: str):
+    """The module of a script of the repository that is not in the package (a benchmark or a
+    tool), e.g. ``load_script("benchmarks/gap_discovery.py")``; registered in ``sys.modules``
+    under its file's stem, because dataclasses look their module up."""
+    import importlib.util
+    import sys
+
+    path = ROOT / relpath
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[path.stem] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def _mirror_path() -> Path | None:
     env = os.environ.get("GLAUDIT_AGC_MIRROR")
     if env:

@@ -3,7 +3,6 @@ determinism, and clear refusals that write nothing."""
 from __future__ import annotations
 
 import json
-import sys
 
 import numpy as np
 import pandas as pd
@@ -13,6 +12,7 @@ from glaudit.cli import main
 from glaudit.errors import ConfigError, DataError
 from glaudit.gap import cells as C
 from glaudit.gap import effects as E
+from conftest import load_script
 
 CID = "agc2/Reference/d001/impute"
 
@@ -586,16 +586,7 @@ def test_contexts_all_lists_every_qualifying_window(store, capsys):
 
 
 def _benchmark():
-    import importlib.util
-
-    from glaudit import paths
-
-    spec = importlib.util.spec_from_file_location(
-        "gap_benchmark", paths.ROOT / "benchmarks" / "gap_benchmark.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gap_benchmark"] = mod  # dataclasses look their module up
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("benchmarks/gap_benchmark.py")
 
 
 def test_the_select_on_comparison_pairs_the_same_twins_under_both_engines(monkeypatch):

@@ -2,14 +2,13 @@
 magnitudes, make the replay put in the logged daily energy."""
 from __future__ import annotations
 
-import importlib.util
-import sys
 
 import pandas as pd
 import pytest
 
 from glaudit.gap.studies import closure as C
 from glaudit.gap.window import CLOSURE_LIMIT
+from conftest import load_script
 
 
 def _table(rows):
@@ -58,14 +57,7 @@ def test_a_candidate_that_leaves_the_closure_as_the_default_does_is_not_closer(m
 
 
 def _withheld():
-    from glaudit import paths
-
-    spec = importlib.util.spec_from_file_location(
-        "gap_real_withheld", paths.ROOT / "benchmarks" / "gap_real_withheld.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gap_real_withheld"] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("benchmarks/gap_real_withheld.py")
 
 
 @pytest.mark.slow

@@ -11,6 +11,7 @@ from glaudit import replay as R
 from glaudit.gap import cells
 from glaudit.gap import discover as D
 from glaudit.gap.record import Diagnosis
+from conftest import load_script
 
 CID = "agc2/Reference/d120/impute"   # a tuning window of benchmarks/gap_discovery.py
 
@@ -139,17 +140,7 @@ def test_each_term_set_a_half_puts_forward_is_weighed_once():
 
 
 def _bench():
-    import importlib.util
-    import sys
-
-    from glaudit import paths
-
-    spec = importlib.util.spec_from_file_location(
-        "gap_discovery", paths.ROOT / "benchmarks" / "gap_discovery.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gap_discovery"] = mod  # dataclasses look their module up
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("benchmarks/gap_discovery.py")
 
 
 def test_discovery_splits_share_no_window_and_no_seed():

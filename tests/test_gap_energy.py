@@ -7,6 +7,7 @@ import pytest
 from glaudit.gap import energy as G
 from glaudit.gap.settings import Settings
 from glaudit.gap.window import CLOSURE_LIMIT
+from conftest import load_script
 
 HEAT, LAMP = "heating_energy", "lamp_electricity"
 
@@ -77,18 +78,11 @@ def test_withheld_vents_the_gate_selects_ventilation_and_the_selection_closes(st
     """AGC1 Sonoma with 30 % of its logged vent openings: the default replay puts in ~40 % too
     little heating energy; under the gate only air-exchange effects may lead, one of them is
     selected, and the selection puts in the logged energy: no input problem."""
-    import importlib.util
-    import sys
 
-    from glaudit import paths
     from glaudit.gap.diagnose import diagnose
     from glaudit.gap.studies import season as S
 
-    spec = importlib.util.spec_from_file_location(
-        "gap_real_withheld", paths.ROOT / "benchmarks" / "gap_real_withheld.py")
-    B = importlib.util.module_from_spec(spec)
-    sys.modules["gap_real_withheld"] = B
-    spec.loader.exec_module(B)
+    B = load_script("benchmarks/gap_real_withheld.py")
     ctx = B.withheld(S.season_context(store, "agc1/Sonoma/d058/impute"), "vent", 0.3)
     d = diagnose(ctx, Settings(n_jobs=2, energy_gate=True), progress=False)
     g = d.energy_gate

@@ -1,24 +1,17 @@
 """The real-withheld benchmark's case rules (benchmarks/gap_real_withheld.py): the targeted
 set's factor and eligibility, and the per-set summary."""
-import importlib.util
-import sys
 from types import SimpleNamespace
 
 import pandas as pd
 import pytest
 
-from glaudit import paths
 from glaudit.gap import effects as E
+from conftest import load_script
 
 
 @pytest.fixture(scope="module")
 def B():
-    spec = importlib.util.spec_from_file_location(
-        "gap_real_withheld", paths.ROOT / "benchmarks" / "gap_real_withheld.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gap_real_withheld"] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("benchmarks/gap_real_withheld.py")
 
 
 def _intact(verdict="unexplained", selected=None, magnitude=0.2, at_bound=None,

@@ -1,17 +1,12 @@
 """The paper-budget run queue builds exactly the runs the notebooks will ask for."""
-import importlib.util
 from collections import Counter
 from dataclasses import replace
+from conftest import load_script
 
-from glaudit import paths
 
 
 def _tool():
-    spec = importlib.util.spec_from_file_location(
-        "run_paper_budgets", paths.ROOT / "tools" / "run_paper_budgets.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("tools/run_paper_budgets.py")
 
 
 def test_paper_run_queue_is_deduplicated_and_ordered(monkeypatch):
