@@ -199,6 +199,11 @@ def test_index_headlines_come_from_the_committed_tables(tmp_path):
     on_paper = " ".join(report_site.headlines(paths.TABLES))
     assert "gap:benchmark_pooled" in on_paper and "gap:facilities" in on_paper
     assert "gap:discovery" in on_paper and "gap:real_withheld" in on_paper
+    # discovery's headline is the pool of its splits, with the observable twins beside it
+    pool = pd.read_csv(paths.TABLES / "gap_discovery_pooled.csv").iloc[-1]
+    oracle = pd.read_csv(paths.TABLES / "gap_discovery_oracle_summary.csv").iloc[-1]
+    assert f"{int(pool.right)} of {int(pool.driver_twins)}" in on_paper
+    assert f"right on {int(oracle.observable_right)} ({oracle.share:.2f}" in on_paper
 
 
 def test_a_figure_page_lists_the_claims_of_the_artifact_it_shows(tmp_path):

@@ -396,8 +396,10 @@ def _artifact_links(ids) -> str:
 def headlines(tables_dir: Path) -> list[str]:
     """HTML paragraphs for the index, each from a committed table when it is there: the gap
     benchmark's pooled top-1 (``gap_benchmark_pooled``), the real greenhouses' held-out gap
-    per edition (``gap_facilities``), and discovery on driver twins and withheld inputs on real
-    logs (``gap_discovery_summary``, ``gap_real_withheld_summary``)."""
+    per edition (``gap_facilities``), and discovery on driver twins, pooled over its splits
+    with the observable twins beside it (``gap_discovery_pooled``,
+    ``gap_discovery_oracle_summary``), and withheld inputs on real logs
+    (``gap_real_withheld_summary``)."""
     out = []
     pooled = tables_dir / "gap_benchmark_pooled.csv"
     if pooled.is_file():
@@ -424,16 +426,23 @@ def headlines(tables_dir: Path) -> list[str]:
                    "<th>windows</th><th>gl-gym inputs</th><th>grounded inputs</th>"
                    f"<th>after effects</th></tr>{rows}</table>")
     parts = []
-    disc = tables_dir / "gap_discovery_summary.csv"
+    disc = tables_dir / "gap_discovery_pooled.csv"
     if disc.is_file():
-        d = pd.read_csv(disc).set_index("metric")
-        r, n = d.loc["driver twins: right"], d.loc["null twins: a term found"]
-        parts.append(f"on twins withholding a source outside the library (<a href='artifacts/"
-                     f"{_slug('gap:discovery')}.html'>gap:discovery</a>) the first term names "
-                     f"its balance and driver on {int(r['count'])} of {int(r['cases'])} "
-                     f"({r.share:.2f}, Wilson 95 % CI {r.wilson_low:.2f} to "
-                     f"{r.wilson_high:.2f}), and a term is found on {int(n['count'])} of "
-                     f"{int(n['cases'])} null twins")
+        r = pd.read_csv(disc).iloc[-1]
+        text = (f"on twins withholding a source outside the library (<a href='artifacts/"
+                f"{_slug('gap:discovery_pooled')}.html'>gap:discovery_pooled</a>, "
+                f"{html.escape(str(r.split))}) the first term names its balance and driver on "
+                f"{int(r.right)} of {int(r.driver_twins)} ({r.share:.2f}, Wilson 95 % CI "
+                f"{r.wilson_low:.2f} to {r.wilson_high:.2f}), and a term is found on "
+                f"{int(r.null_with_a_term)} of {int(r.null_twins)} null twins")
+        oracle = tables_dir / "gap_discovery_oracle_summary.csv"
+        if oracle.is_file():
+            o = pd.read_csv(oracle).iloc[-1]
+            text += (f"; on the {int(o.observable)} whose true term passes the stage's judge "
+                     f"(<a href='artifacts/{_slug('gap:discovery_oracle')}.html'>"
+                     f"gap:discovery_oracle</a>) it is right on {int(o.observable_right)} "
+                     f"({o.share:.2f}, {o.wilson_low:.2f} to {o.wilson_high:.2f})")
+        parts.append(text)
     held = tables_dir / "gap_real_withheld_summary.csv"
     if held.is_file():
         h = pd.read_csv(held).set_index("metric")
