@@ -201,7 +201,7 @@ def oracle_table(rows_by_split: dict[str, list[dict]], store, settings: Settings
                                                         df)]:
         obs, rest = g[g.observable.astype(bool)], g[~g.observable.astype(bool)]
         k, n = int(obs.right.astype(bool).sum()), len(obs)
-        lo, hi = wilson_ci(k, n) if n else (np.nan, np.nan)
+        lo, hi = wilson_ci(k, n)
         out.append({"split": label, "driver_twins": len(g), "observable": n,
                     "observable_right": k, "share": k / n if n else np.nan, "wilson_low": lo,
                     "wilson_high": hi, "unobservable": len(rest),

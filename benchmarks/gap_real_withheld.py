@@ -329,35 +329,30 @@ def summarise_closure(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def _share(label: str, part: pd.DataFrame, col: str) -> dict:
+    """One summary row: the cases of ``part`` whose ``col`` holds, with their Wilson 95 % CI."""
+    k, n = int(part[col].astype(bool).sum()), len(part)
+    lo, hi = wilson_ci(k, n)
+    return {"metric": label, "count": k, "cases": n, "share": k / n if n else np.nan,
+            "wilson_low": lo, "wilson_high": hi}
+
+
 def summarise(df: pd.DataFrame) -> pd.DataFrame:
     ran = df[df.skipped == ""]
     ev = ran[ran.evident.astype(bool)]
-    out = []
     mag = ran[ran.magnitude_measurable.astype(bool)]
-    for label, part, col in (("top-1, evident cases", ev, "top1"),
-                             ("magnitude within 20 %, cases off the bounds", mag,
-                              "magnitude_within"),
-                             ("top-1, all cases", ran, "top1"),
-                             ("intact window unchanged by the machinery", ran,
-                              "machinery_unchanged")):
-        k, n = int(part[col].astype(bool).sum()), len(part)
-        lo, hi = wilson_ci(k, n)
-        out.append({"metric": label, "count": k, "cases": n, "share": k / n if n else np.nan,
-                    "wilson_low": lo, "wilson_high": hi})
+    out = [_share("top-1, evident cases", ev, "top1"),
+           _share("magnitude within 20 %, cases off the bounds", mag, "magnitude_within"),
+           _share("top-1, all cases", ran, "top1"),
+           _share("intact window unchanged by the machinery", ran, "machinery_unchanged")]
     out.append({"metric": "editions", "count": ran.source.nunique(), "cases": len(ran),
                 "share": np.nan, "wilson_low": np.nan, "wilson_high": np.nan})
     if "set" in ran:
         for name, g in ran.groupby("set", sort=False):
-            for label, part, col in ((f"top-1, evident cases, {name} set",
-                                      g[g.evident.astype(bool)], "top1"),
-                                     (f"magnitude within 20 %, {name} set",
-                                      g[g.magnitude_measurable.astype(bool)],
-                                      "magnitude_within")):
-                k, n = int(part[col].astype(bool).sum()), len(part)
-                lo, hi = wilson_ci(k, n)
-                out.append({"metric": label, "count": k, "cases": n,
-                            "share": k / n if n else np.nan, "wilson_low": lo,
-                            "wilson_high": hi})
+            out += [_share(f"top-1, evident cases, {name} set", g[g.evident.astype(bool)],
+                           "top1"),
+                    _share(f"magnitude within 20 %, {name} set",
+                           g[g.magnitude_measurable.astype(bool)], "magnitude_within")]
     return pd.DataFrame(out)
 
 
