@@ -36,7 +36,14 @@ and the discovery stage it reports (:data:`DECLARED`; the stage's judge is
 * **reported** (:data:`REPORTED`), declared with the default engine and the cross-fitted
   discovery judge: per edition that runs lamps (AGC1, AGC2, AGC3-exp1, AGC4), the season window
   with the most lamp hours per day (ties: the first in the season table), none used by an
-  earlier discovery split (the rule development_2 was declared with).
+  earlier discovery split (the rule development_2 was declared with);
+* **reported_2** (:data:`REPORTED_2`), declared with the default engine and the stage that
+  prunes its weakest term at a time, also weighs each half's strongest single term and orders
+  the terms by their out-of-fold contribution (stage fingerprint in the commit after this
+  declaration), before any of its cases ran: the same rule once more (AGC1 Reference(Growers)
+  d113, AGC2 Reference d043, AGC3-exp1 DigitalCucumbers d036, AGC4 Trigger d001; seeds from
+  44001). The stage's changes were made looking at the misses of the three splits before, so
+  on those splits its result is in-sample; reported_2 is the one it has not seen.
 
 The headline is the pool of every split run with the current stage and engine (tuning aside):
 ``gap:discovery_pooled``, with each split's first report read from git
@@ -45,7 +52,10 @@ engine's; another engine's run writes tables with that engine's name
 (``glaudit.gap.studies.engines.name``).
 Each case's row is cached under ``runs/gap_discovery/`` (committed) by a hash of the case, the
 engine's settings and the source of every package module it runs, so an interrupted run
-resumes.
+resumes. The twin's diagnosis is cached apart (``<split>/diagnoses/``, keyed as a season
+window's, :func:`glaudit.gap.studies.season.diagnose_window`: the twin's data, the settings and
+the engine's source, not the stage's), so a new stage re-runs only itself; ``seconds`` is the
+time of a row's diagnosis (near zero when cached) and discovery.
 
     GLAUDIT_AGC_MIRROR=../shared/data/agc python benchmarks/gap_discovery.py
 
@@ -76,9 +86,10 @@ from glaudit import paths, provenance, runcache
 from glaudit.data.contract import load_context
 from glaudit.data.store import open_store
 from glaudit.gap import discover as D
-from glaudit.gap.diagnose import Settings, diagnose
+from glaudit.gap.diagnose import Settings
 from glaudit.gap.settings import SELECT_ON
 from glaudit.gap.studies import engines
+from glaudit.gap.studies.season import diagnose_window
 from glaudit.gap.twin import make_twin
 from glaudit.reproduce import committed_table
 from glaudit.safeio import atomic_write_text
@@ -95,21 +106,25 @@ DEVELOPMENT_2 = ("agc1/Croperators/d113/impute", "agc2/Reference/d015/impute",
                  "agc3-exp1/CVA/d023/impute", "agc4/Trigger/d077/impute")
 REPORTED = ("agc1/Sonoma/d113/impute", "agc2/Reference/d029/impute",
             "agc3-exp1/DigitalCucumbers/d019/impute", "agc4/Trigger/d039/impute")
+REPORTED_2 = ("agc1/Reference(Growers)/d113/impute", "agc2/Reference/d043/impute",
+              "agc3-exp1/DigitalCucumbers/d036/impute", "agc4/Trigger/d001/impute")
 WINDOWS = {"tuning": TUNING, "development": DEVELOPMENT, "development_2": DEVELOPMENT_2,
-           "reported": REPORTED}
+           "reported": REPORTED, "reported_2": REPORTED_2}
 SEEDS_PER_KIND = 2
 NULLS_PER_WINDOW = 2
 FIRST_SEED = {"tuning": 40001, "development": 41001, "development_2": 42001,
-              "reported": 43001}
+              "reported": 43001, "reported_2": 44001}
 #: The engine each split's own tables are written by (the one it was declared with).
 DECLARED = {"tuning": engines.SCORING_ENGINE, "development": engines.SCORING_ENGINE,
-            "development_2": engines.REPORTED_ENGINE, "reported": engines.REPORTED_ENGINE}
+            "development_2": engines.REPORTED_ENGINE, "reported": engines.REPORTED_ENGINE,
+            "reported_2": engines.REPORTED_ENGINE}
 #: The splits the headline pools, when each has run with the current stage and engine.
 POOLED = ("development", "development_2", "reported")
 #: The artifact id and file stem of each split's tables.
 ARTIFACTS = {"reported": ("gap:discovery", "gap_discovery"),
              "development": ("gap:discovery_development", "gap_discovery_development"),
-             "development_2": ("gap:discovery_development_2", "gap_discovery_development_2")}
+             "development_2": ("gap:discovery_development_2", "gap_discovery_development_2"),
+             "reported_2": ("gap:discovery_reported_2", "gap_discovery_reported_2")}
 #: Where each split's first report was committed: (split, commit, its summary table there,
 #: what the run was). ``history`` reads the numbers from git; nothing here is a result.
 REPORTED_AT = (
@@ -148,6 +163,18 @@ def cases(split: str) -> list[Case]:
     return out
 
 
+def case_twin(case: Case, store):
+    """The case's twin: its window's weather and logged actions, measurement noise drawn with
+    the case's seed and, unless it is a null twin, the kind's driver source (computed from the
+    window's default replay). Raises KeyError when the window cannot compute the driver (no
+    lamps, no pipe logged)."""
+    ctx = load_context(store, case.context)
+    truth = KINDS.get(case.kind)
+    source = D.driver_source(ctx, {truth[0]: truth[1]}) if truth else None
+    twin, _ = make_twin(ctx, {}, seed=case.seed, source=source, source_note=case.kind)
+    return twin
+
+
 def oracle_case(case: Case, store, settings: Settings, cache: Path) -> dict:
     """The case's oracle (:func:`glaudit.gap.discover.judge_terms`): the twin's true term,
     weighed on top of the diagnosis's selection as the stage weighs every set it proposes. The
@@ -160,14 +187,12 @@ def oracle_case(case: Case, store, settings: Settings, cache: Path) -> dict:
         return json.loads(target.read_text())
     row = {"split": case.split, "context": case.context, "kind": case.kind, "seed": case.seed}
     truth = KINDS[case.kind]
-    ctx = load_context(store, case.context)
     try:
-        source = D.driver_source(ctx, {truth[0]: truth[1]})
+        twin = case_twin(case, store)
     except KeyError as exc:
         row.update({"skipped": str(exc)})
     else:
-        twin, _ = make_twin(ctx, {}, seed=case.seed, source=source, source_note=case.kind)
-        diag = diagnose(twin, settings, progress=False)
+        diag = diagnose_window(twin, settings, cache=cache)
         o = D.judge_terms(twin, diag.selected_values, [truth[0]], settings)
         row.update({"skipped": "", "selected": ";".join(
                         f"{k}={v:.4g}" for k, v in diag.selected_values.items()),
@@ -217,21 +242,19 @@ def run_case(case: Case, store, settings: Settings, cache: Path) -> dict:
     target = cache / f"{case.key(settings)}.json"
     if target.is_file():
         return json.loads(target.read_text())
-    ctx = load_context(store, case.context)
     truth = KINDS.get(case.kind)
     row = {"split": case.split, "context": case.context, "kind": case.kind, "seed": case.seed,
            "truth_balance": truth[0][0] if truth else "", "truth_driver": truth[0][1] if truth
            else "", "truth_coefficient": truth[1] if truth else np.nan}
     try:
-        source = D.driver_source(ctx, {truth[0]: truth[1]}) if truth else None
+        twin = case_twin(case, store)
     except KeyError as exc:  # the window cannot compute the driver (no lamps, no pipe logged)
         row.update({"skipped": str(exc)})
         cache.mkdir(parents=True, exist_ok=True)  # cached too: a split is complete when all are
         atomic_write_text(target, json.dumps(runcache.jsonable(row), indent=1) + "\n")
         return row
-    twin, _ = make_twin(ctx, {}, seed=case.seed, source=source, source_note=case.kind)
     t = time.perf_counter()
-    diag = diagnose(twin, settings, progress=False)
+    diag = diagnose_window(twin, settings, cache=cache)
     asked, _ = D.should_run(diag)
     found = D.discover(twin, diag.selected_values)
     terms = found["terms"]
