@@ -133,10 +133,55 @@ def test_an_unknown_judge_is_refused():
 
 
 def test_each_term_set_a_half_puts_forward_is_weighed_once():
-    fits = [D._Fit([3, 1], None, None, None), D._Fit([], None, None, None),
-            D._Fit([3, 1], None, None, None), D._Fit([2], None, None, None)]
-    assert D._candidates(fits) == [[3, 1], [2]]
-    assert D._candidates([D._Fit([], None, None, None)]) == []
+    fits = [D._Fit([3, 1], None, None, None, first=3), D._Fit([3, 1], None, None, None, first=2)]
+    assert D._candidates(fits, ("scoring", "heldout")) == [
+        ([3, 1], "lasso on the scoring half"), ([3], "strongest single term on the scoring half"),
+        ([2], "strongest single term on the heldout half")]
+    # a half whose lasso kept nothing still puts its strongest term forward, once
+    fits = [D._Fit([], None, None, None, first=5), D._Fit([5], None, None, None, first=5)]
+    assert D._candidates(fits, ("scoring", "heldout")) == [([5], "lasso on the heldout half")]
+    assert D._candidates([D._Fit([], None, None, None)], ("scoring",)) == []
+
+
+def test_the_strongest_single_term_is_the_most_correlated_column_whatever_its_scale():
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(200, 4)) * [1.0, 100.0, 0.01, 1.0]
+    y = X[:, 2] * 50 + rng.normal(scale=0.1, size=200)
+    assert D.first_entrant(X, y) == 2
+    assert D.first_entrant(np.zeros((10, 3)), np.ones(10)) is None
+
+
+def test_pruning_drops_one_weak_term_at_a_time():
+    """Two nearly collinear columns: both intervals hold zero together, yet either alone is
+    clear. Dropping every weak term at once would keep nothing; dropping the weakest keeps the
+    other."""
+    rng = np.random.default_rng(2)
+    n = 288
+    x = rng.normal(size=n)
+    X = np.column_stack([x, x + rng.normal(scale=0.01, size=n), rng.normal(size=n)])
+    y = x + rng.normal(scale=1.0, size=n)
+    groups = np.arange(n) // 6
+    st = D.DiscoverySettings(n_boot=200)
+    _, draws, _ = D.refit(X, np.zeros((n, 0)), y, groups, [0, 1], st)
+    lo, hi = np.quantile(draws, [0.025, 0.975], axis=0)
+    assert ((lo <= 0) & (hi >= 0)).all()          # together, neither is clear
+    kept, beta, _, _ = D.prune(X, np.zeros((n, 0)), y, groups, [0, 1], st)
+    assert len(kept) == 1 and kept[0] in (0, 1) and beta[0] == pytest.approx(1.0, abs=0.3)
+    # a column of pure noise is kept about as often as the interval's level allows
+    kept_noise = sum(D.prune(Z, np.zeros((n, 0)), r.normal(size=n), groups, [0], st)[0] != []
+                     for r in map(np.random.default_rng, range(40))
+                     for Z in [r.normal(size=(n, 1))])
+    assert kept_noise <= 5
+
+
+def test_terms_are_named_in_the_order_of_their_out_of_fold_contribution():
+    fit = D._Fit([4, 7, 9], np.array([1.0, 2.0, 3.0]), np.arange(6.0).reshape(2, 3),
+                 np.zeros(1), first=4)
+    out = D._ordered(fit, {4: 0.02, 7: 0.30, 9: 0.05})
+    assert out.keep == [7, 9, 4]
+    np.testing.assert_array_equal(out.beta, [2.0, 3.0, 1.0])
+    np.testing.assert_array_equal(out.draws, [[1.0, 2.0, 0.0], [4.0, 5.0, 3.0]])
+    assert D._ordered(fit, {9: 0.1}).keep == [9, 4, 7]   # terms without one keep their order
 
 
 def _bench():

@@ -24,8 +24,12 @@ the replay follow the log, and what drives it:
    cross-validated error is taken (``alpha_rule``; the best-error penalty, tried on the tuning
    windows, kept more spurious terms and found fewer true ones), at most ``max_terms`` terms.
    The kept terms are refitted by least squares, and their coefficients' 95 % intervals come
-   from a block bootstrap of that refit (``n_boot`` draws); terms whose interval holds zero are
-   dropped and the rest refitted. The selected effects' magnitudes are refitted with the terms
+   from a block bootstrap of that refit (``n_boot`` draws); while an interval holds zero the
+   weakest term (the largest share of draws across zero) is dropped and the rest refitted, one
+   at a time, so that of two collinear terms whose intervals both hold zero the clear one is
+   kept. Each half also puts forward its strongest single term (the lasso path's first
+   entrant, the response most correlated with the residual), which the one-standard-error rule
+   leaves out where the folds disagree. The selected effects' magnitudes are refitted with the terms
    (their responses, per step of their fitting coordinate, enter as unpenalised columns: the
    lasso runs on what they cannot explain, the Frisch-Waugh-Lovell step), so that a library
    effect that stood in for the missing term can give way to it (``selected_refit``; clipped
@@ -38,8 +42,11 @@ the replay follow the log, and what drives it:
    same hours. The cross-fitted shrinkage 1 − J_terms / J_library, J over the whole window,
    has a block-bootstrap CI. A library effect that absorbed the missing term on the half it
    was fitted on but fails on the other half is then caught on both halves, and the judge has
-   twice the hours. The terms reported are those kept on either half (kept on both first),
-   refitted on the whole window with their bootstrap CIs; ``kept_on`` says where each was
+   twice the hours. Every set put forward is weighed (``weighed``, with who proposed it), the
+   best is named, and its CI is taken at a level corrected for the number of sets weighed. Its
+   terms are refitted on the whole window with their bootstrap CIs and named in the order of
+   their out-of-fold contribution (``contribution``: the shrinkage lost when the set is
+   weighed without the term), largest first; ``kept_on`` says on which halves' lasso each was
    kept. ``heldout`` (the stage before): fitted on the scoring half only and judged on the
    held-out half against the selection as the diagnosis fitted it. A term set is *found*
    when the CI excludes zero and the shrinkage is at least ``min_shrinkage``; otherwise the
@@ -240,6 +247,16 @@ def sparse_terms(X: np.ndarray, y: np.ndarray, groups: np.ndarray,
     return order[:settings.max_terms]
 
 
+def first_entrant(X: np.ndarray, y: np.ndarray) -> int | None:
+    """The column of ``X`` that enters the lasso path first (columns scaled to unit norm: the
+    one most correlated with ``y``), the strongest single term; None when no column varies."""
+    norms = np.linalg.norm(X, axis=0)
+    if not (norms > 0).any():
+        return None
+    score = np.abs(X.T @ y) / np.where(norms > 0, norms, np.inf)
+    return int(np.argmax(score))
+
+
 def _residualise(A: np.ndarray, N: np.ndarray) -> np.ndarray:
     """``A`` with its least-squares projection on the columns of ``N`` removed (the
     Frisch-Waugh-Lovell step: a lasso on the result leaves ``N``'s coefficients unpenalised)."""
@@ -295,42 +312,61 @@ class _Fit:
     """The terms kept on one set of rows: their columns (indices into the responses), the
     least-squares coefficients (per unit flux of the standardised driver), their bootstrap
     draws and the selected effects' coordinate shifts; ``keep`` is empty when nothing is kept,
-    and ``note`` says why."""
+    and ``note`` says why. ``first``: the strongest single term on those rows (the lasso path's
+    first entrant), when the lasso ran."""
 
     keep: list
     beta: np.ndarray
     draws: np.ndarray
     gamma: np.ndarray
     note: str = ""
+    first: int | None = None
 
 
-def _fit_terms(fr, resid: dict, responses: list, probes: list, rows: np.ndarray, sd: dict,
-               settings: DiscoverySettings, keep: list | None = None) -> _Fit:
-    """The sparse fit on ``rows`` (the lasso chooses the columns unless ``keep`` is given), its
-    least-squares refit with the selected effects, and the pruning of terms whose bootstrap
-    interval holds zero."""
-    y, A, groups = _design(fr, resid, list(responses) + [d for _, _, d in probes], rows, sd)
-    X, N = A[:, :len(responses)], A[:, len(responses):]
-    empty = _Fit([], np.zeros(0), np.zeros((0, 0)), np.zeros(0))
-    if keep is None:
-        keep = (sparse_terms(_residualise(X, N), _residualise(y[:, None], N)[:, 0], groups,
-                             settings) if X.shape[1] else [])
-    if not keep:
-        empty.note = ("nothing found: no driver's source explains the residual better than "
-                      "none under cross-validation")
-        return empty
+def prune(X: np.ndarray, N: np.ndarray, y: np.ndarray, groups: np.ndarray, keep: list[int],
+          settings: DiscoverySettings) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray]:
+    """The columns ``keep`` of ``X`` refitted with the nuisance ``N`` (:func:`refit`), and while
+    a term's bootstrap interval at ``settings.level`` holds zero, the weakest (the largest share
+    of draws across zero) dropped and the rest refitted, one at a time: of two collinear terms
+    both intervals may hold zero while either alone is clear. Returns (kept columns, their
+    coefficients, bootstrap draws, nuisance coefficients); no column when none is clear."""
     q = (1 - settings.level) / 2
-    while True:  # terms whose bootstrap interval holds zero are dropped, the rest refitted
+    keep = list(keep)
+    while keep:
         beta, draws, gamma = refit(X, N, y, groups, keep, settings)
         lo, hi = np.quantile(draws, [q, 1 - q], axis=0)
         weak = [k for k in range(len(keep)) if lo[k] <= 0 <= hi[k]]
         if not weak:
-            return _Fit(list(keep), beta, draws, gamma)
-        keep = [j for k, j in enumerate(keep) if k not in weak]
-        if not keep:
-            empty.note = ("nothing found: the terms the lasso kept have bootstrap intervals "
-                          "that hold zero")
-            return empty
+            return keep, beta, draws, gamma
+        across = [min(np.mean(draws[:, k] <= 0), np.mean(draws[:, k] >= 0)) for k in weak]
+        del keep[weak[int(np.argmax(across))]]
+    return [], np.zeros(0), np.zeros((0, 0)), np.zeros(0)
+
+
+def _fit_terms(fr, resid: dict, responses: list, probes: list, rows: np.ndarray, sd: dict,
+               settings: DiscoverySettings, keep: list | None = None) -> _Fit:
+    """The sparse fit on ``rows`` (the lasso chooses the columns unless ``keep`` is given, and
+    then the strongest single term is noted too), its least-squares refit with the selected
+    effects, and the pruning of terms whose bootstrap interval holds zero (:func:`prune`)."""
+    y, A, groups = _design(fr, resid, list(responses) + [d for _, _, d in probes], rows, sd)
+    X, N = A[:, :len(responses)], A[:, len(responses):]
+    first = None
+    if keep is None:
+        keep = []
+        if X.shape[1]:
+            Xr, yr = _residualise(X, N), _residualise(y[:, None], N)[:, 0]
+            keep, first = sparse_terms(Xr, yr, groups, settings), first_entrant(Xr, yr)
+    empty = _Fit([], np.zeros(0), np.zeros((0, 0)), np.zeros(0), first=first)
+    if not keep:
+        empty.note = ("nothing found: no driver's source explains the residual better than "
+                      "none under cross-validation")
+        return empty
+    kept, beta, draws, gamma = prune(X, N, y, groups, keep, settings)
+    if not kept:
+        empty.note = ("nothing found: the terms the lasso kept have bootstrap intervals "
+                      "that hold zero")
+        return empty
+    return _Fit(kept, beta, draws, gamma, first=first)
 
 
 def _library_refit(fr, resid: dict, probes: list, rows: np.ndarray, sd: dict) -> np.ndarray:
@@ -357,13 +393,20 @@ def _source(fit: _Fit, labels: list, X5: pd.DataFrame, scale: dict) -> np.ndarra
     return source
 
 
-def _candidates(fits: list[_Fit]) -> list[list[int]]:
-    """The term sets the halves put forward (each half's kept columns), each once, in the
-    order of the halves."""
-    out = []
-    for f in fits:
-        if f.keep and f.keep not in out:
-            out.append(list(f.keep))
+def _candidates(fits: list[_Fit], halves: tuple) -> list[tuple[list[int], str]]:
+    """The term sets the halves put forward, each once: each half's kept columns (in the order
+    of the halves), then each half's strongest single term (the lasso path's first entrant,
+    which the one-standard-error rule may leave out where the folds disagree); with who
+    proposed each."""
+    out, seen = [], []
+    for f, half in zip(fits, halves):
+        if f.keep and f.keep not in seen:
+            seen.append(list(f.keep))
+            out.append((list(f.keep), f"lasso on the {half} half"))
+    for f, half in zip(fits, halves):
+        if f.first is not None and [f.first] not in seen:
+            seen.append([f.first])
+            out.append(([f.first], f"strongest single term on the {half} half"))
     return out
 
 
@@ -457,6 +500,31 @@ def _weigh(p: _Problem, keep: list, library: dict) -> tuple:
     return CF.out_of_fold_sse(p.frame, on["scoring"], on["heldout"])
 
 
+def _contributions(p: _Problem, keep: list, point: float, before: tuple, library: dict,
+                   ww) -> dict:
+    """Each term's out-of-fold contribution to the set ``keep`` (whose cross-fitted shrinkage
+    is ``point``): the shrinkage lost when the set is weighed without it (a lone term: its
+    set's shrinkage). Terms are named in this order, largest first: the term that explains
+    most of the gap where the fit did not look, whatever its standardised coefficient."""
+    if len(keep) == 1:
+        return {keep[0]: float(point)}
+    out = {}
+    for j in keep:
+        after = _weigh(p, [k for k in keep if k != j], library)
+        without, _ = cells.shrinkage_boot(before, after, ww.weights, ww.blocks)
+        out[j] = float(point - without)
+    return out
+
+
+def _ordered(fit: _Fit, contribution: dict) -> _Fit:
+    """``fit`` with its terms in decreasing ``contribution`` (terms without one last, in their
+    order)."""
+    order = sorted(range(len(fit.keep)),
+                   key=lambda k: (-contribution.get(fit.keep[k], -np.inf), k))
+    return _Fit([fit.keep[k] for k in order], fit.beta[order], fit.draws[:, order], fit.gamma,
+                fit.note, fit.first)
+
+
 def judge_terms(ctx: Context, selected: dict, terms: list, engine: Settings = Settings(),
                 settings: DiscoverySettings = DiscoverySettings()) -> dict:
     """The cross-fitted judgement of one given term set (``terms``: (balance, driver) pairs) on
@@ -531,7 +599,7 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
                                 "terms": [f"{labels[j][1]}~{labels[j][2]}" for j in fit.keep],
                                 "note": fit.note})
     if settings.judge == "heldout":
-        final = fits[0]
+        final, contribution = fits[0], {}
         before = cells.block_sse(fr, base, fr.heldout)
         after = cells.block_sse(fr, sims["scoring"], fr.heldout)
         point, lo, hi = cells.shrinkage_ci(before, after, w.weights, w.heldout_blocks,
@@ -545,12 +613,12 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
         ww = CF.whole_window(fr, base, engine)
         before = CF.out_of_fold_sse(fr, library["scoring"], library["heldout"])
         weighed = []
-        for keep in _candidates(fits):
+        for keep, proposed in _candidates(fits, fit_on):
             after = _weigh(p, keep, library)
             point, boot = cells.shrinkage_boot(before, after, ww.weights, ww.blocks)
             weighed.append((float(point), keep, after, boot))
             record["weighed"].append({"terms": [f"{labels[j][1]}~{labels[j][2]}" for j in keep],
-                                      "shrinkage": float(point)})
+                                      "proposed": proposed, "shrinkage": float(point)})
         if not weighed:
             why = dict.fromkeys(f.note.removeprefix("nothing found: ") for f in fits)
             record["note"] = "nothing found on either half: " + "; ".join(why)
@@ -560,8 +628,10 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
             return record
         point, keep, after, boot = max(weighed, key=lambda x: x[0])
         lo, hi = cells.quantile_ci(boot, 1.0 - (1.0 - settings.level) / len(weighed))
+        contribution = _contributions(p, keep, point, before, library, ww)
         final = _fit_terms(fr, resid, responses, probes, fr.rows("all"), w.noise, settings,
                            keep=keep)
+        final = _ordered(final, contribution)
         j_before = float(cells.j_from_sse(before[0].sum(0), before[1].sum(0)))
         j_after = float(cells.j_from_sse(after[0].sum(0), after[1].sum(0)))
     record.update({"heldout_J": {"before": j_before, "after": j_after, "noise": w.j_noise},
@@ -582,7 +652,8 @@ def discover(ctx: Context, selected: dict | None = None, engine: Settings = Sett
             "balance": balance, "driver": name, "driver_units": DRIVER_UNITS[name],
             "units": f"{dict(BALANCES)[balance]} per {DRIVER_UNITS[name]}",
             "coefficient": float(b * per_unit), "ci_low": float(tlo), "ci_high": float(thi),
-            "kept_on": kept_by[j], "description": DRIVER_DESCRIPTIONS[name]})
+            "kept_on": kept_by[j], "contribution": contribution.get(j),
+            "description": DRIVER_DESCRIPTIONS[name]})
     source = _source(final, labels, X5, scale)
     for bi, (balance, units) in enumerate(BALANCES):
         if source[:, bi].any():
