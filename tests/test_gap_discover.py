@@ -258,10 +258,11 @@ def test_the_cli_prints_what_was_found(capsys):
                      "terms": [{"balance": "vapour", "driver": "night", "description": "night",
                                 "coefficient": 2e-5, "units": "kg m-2 s-1 per -",
                                 "ci_low": 1e-5, "ci_high": 3e-5,
-                                "kept_on": ["scoring", "heldout"]}]})
+                                "kept_on": ["scoring", "heldout"], "contribution": 0.31}]})
     out = capsys.readouterr().out
     assert "cross-fitted shrinkage" in out
     assert "kept by the fit on the scoring and the heldout halves" in out
+    assert "out-of-fold contribution 31.0%" in out
     print_discovery({"ran": False, "note": "not run: because"})
     assert "not run: because" in capsys.readouterr().out
     print_discovery(None)

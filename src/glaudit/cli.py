@@ -446,9 +446,11 @@ def print_discovery(found: dict | None) -> None:
         halves = t.get("kept_on") or []
         kept = (f"; kept by the fit on the {' and the '.join(halves)} "
                 f"{'halves' if len(halves) > 1 else 'half'}") if halves else ""
+        share = (f"; out-of-fold contribution {t['contribution']:.1%}"
+                 if t.get("contribution") is not None else "")
         print(f"    {t['balance']} source ~ {t['driver']} ({t['description']}): "
               f"{t['coefficient']:.3g} {t['units']} (95 % CI {t['ci_low']:.3g} to "
-              f"{t['ci_high']:.3g}{kept})")
+              f"{t['ci_high']:.3g}{kept}{share})")
 
 
 def cmd_reproduce(a) -> int:
