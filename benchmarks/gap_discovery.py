@@ -119,7 +119,7 @@ DECLARED = {"tuning": engines.SCORING_ENGINE, "development": engines.SCORING_ENG
             "development_2": engines.REPORTED_ENGINE, "reported": engines.REPORTED_ENGINE,
             "reported_2": engines.REPORTED_ENGINE}
 #: The splits the headline pools, when each has run with the current stage and engine.
-POOLED = ("development", "development_2", "reported")
+POOLED = ("development", "development_2", "reported", "reported_2")
 #: The artifact id and file stem of each split's tables.
 ARTIFACTS = {"reported": ("gap:discovery", "gap_discovery"),
              "development": ("gap:discovery_development", "gap_discovery_development"),
@@ -134,6 +134,9 @@ REPORTED_AT = (
     ("development_2", "686e370", "tables/gap_discovery_summary.csv",
      "first report (as the reported split, run at 2efd166; cross-fit with the energy gate, "
      "stage judged on the held-out half)"),
+    ("reported", "5d7b9d4", "tables/gap_discovery_summary.csv",
+     "first report (run at 2de5825; cross-fit with the energy gate, the cross-fitted "
+     "discovery judge)"),
 )
 
 

@@ -105,6 +105,12 @@ def test_discovery_names_a_withheld_night_humidifier_and_nothing_on_a_null_twin(
     assert first["kept_on"] and set(first["kept_on"]) <= {"scoring", "heldout"}
     assert found["weighed"] and max(x["shrinkage"] for x in found["weighed"]) == \
         pytest.approx(found["heldout_shrinkage"])
+    assert all(x["proposed"].endswith(("scoring half", "heldout half")) for x in found["weighed"])
+    # the terms are named largest out-of-fold contribution first; a lone term's is its set's
+    shares = [t["contribution"] for t in found["terms"]]
+    assert shares == sorted(shares, reverse=True) and shares[0] > 0
+    if len(shares) == 1:
+        assert shares[0] == pytest.approx(found["heldout_shrinkage"])
     # the stage before: fitted on the scoring half, judged on the held-out half
     before = D.discover(twin, {}, settings=D.DiscoverySettings(judge="heldout"))
     assert before["found"] and len(before["folds"]) == 1 and not before["weighed"]
