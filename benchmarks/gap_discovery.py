@@ -137,6 +137,9 @@ REPORTED_AT = (
     ("reported", "5d7b9d4", "tables/gap_discovery_summary.csv",
      "first report (run at 2de5825; cross-fit with the energy gate, the cross-fitted "
      "discovery judge)"),
+    ("reported_2", "17cb5a6", "tables/gap_discovery_reported_2_summary.csv",
+     "first report (run at 3f2c9d4; the stage that prunes a term at a time, weighs each "
+     "half's strongest single term and orders the terms by contribution)"),
 )
 
 
