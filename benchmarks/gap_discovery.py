@@ -18,10 +18,10 @@ absorbed by the selected envelope effects and never found.
 
 The twin is diagnosed (``glaudit.gap.diagnose``, told nothing) and the discovery stage
 (``glaudit.gap.discover``) runs on top of its selection. A case is **right** when discovery
-finds a term set and its first (largest) term names the twin's balance and driver. Null twins
-(no effect, measurement noise only) must give no term. Discovery is run on every twin; the
-pipeline runs it only where what the selection leaves exceeds ``residual_factor`` × the noise
-J (column ``asked``), and the summary gives both counts.
+finds a term set and its first term (the largest out-of-fold contribution) names the twin's
+balance and driver. Null twins (no effect, measurement noise only) must give no term. Discovery
+is run on every twin; the pipeline runs it only where what the selection leaves exceeds
+``residual_factor`` × the noise J (column ``asked``), and the summary gives both counts.
 
 The magnitudes were set on the tuning windows (:data:`TUNING`, used while the stage was
 written). Each later split's windows were declared before any of its cases ran, with the engine
