@@ -19,9 +19,18 @@ window, should be its intact fit / f. A case counts for **top-1** when the withh
 selects the compensating effect (or names an alias group that holds it); its magnitude is
 **within 20 %** when |withheld fit / (intact fit / f) − 1| ≤ 0.2, counted where neither fit
 lies at a bound of the physical range (at a bound a fit does not measure the window). Top-1 is
-counted on the cases whose withheld part moves the held-out J (the intact selection replayed on
-the withheld window, against the intact window) by more than the noise J: elsewhere the log
-holds no evidence of it. The
+counted on the *evident* cases: those where, on the withheld window, the truth (the intact
+selection with the compensating effect at intact fit / f, clipped to its range) fits the
+held-out half better by more than the noise J than the same selection with the compensating
+effect at its default (``compensation_evidence``). The diagnosis starts from the default model,
+so that is what it can see of the withheld part; elsewhere the log holds no evidence of it
+(where intact fit / f lands near the default, the withheld window looks like the default model
+and the right answer is to name nothing). Until 2026-12-25 a case was evident when the intact
+selection replayed on the withheld window fitted worse than on the intact one by more than the
+noise J (``evident_intact_selection``, still tabulated and summarised): that also counts
+withheld parts that take the window *toward* the default. The summary also counts the evident
+cases whose intact fit / f lies inside the physical range (``compensable``: one library
+effect can compensate exactly). The
 machinery is checked on the intact window: passed through it with the factor 1, its data
 fingerprint and so its diagnosis are the intact ones.
 
@@ -194,6 +203,15 @@ def heldout_j(ctx: Context, values: dict) -> float:
     return cells.objective(fr, cells.simulated(res.hourly), "heldout")["J"] if res.ok else np.nan
 
 
+def compensation(w: Context, base: dict, effect: str, expected: float) -> tuple[float, float]:
+    """The withheld window's held-out J (−) under the truth, the intact selection ``base`` with
+    the compensating ``effect`` at ``expected``, and under the same without it (``effect`` at
+    its default): what the diagnosis, which starts from the default model, can see of the
+    withheld part. Returned as (without, with)."""
+    rest = {k: v for k, v in base.items() if k != effect}
+    return heldout_j(w, rest), heldout_j(w, {**rest, effect: expected})
+
+
 def cached_diagnosis(w: Context, cid: str, kind: str, factor: float, settings: Settings,
                      cache: Path) -> Diagnosis:
     """The withheld window's diagnosis, from ``cache`` or computed and cached there."""
@@ -246,6 +264,7 @@ def run_case(cid: str, kind: str, factor: float, store, settings: Settings, cach
     measurable = before.at_bound is None and after.at_bound is None
     expected = float(np.clip(before.magnitude / factor, e.low, e.high))
     moved = heldout_j(w, base) - intact.heldout_J["after"]
+    without, truth = compensation(w, base, effect, expected)
     chosen = diag.selected_values
     group = set(chosen) | (set(diag.verdict.aliases) if chosen else set())
     ratio = after.magnitude / expected
@@ -256,7 +275,11 @@ def run_case(cid: str, kind: str, factor: float, store, settings: Settings, cach
             "withheld_selected": ";".join(f"{k}={v:.4g}" for k, v in chosen.items()),
             "withheld_aliases": ";".join(diag.verdict.aliases),
             "J_noise": intact.noise["J_noise"], "heldout_J_moved": moved,
-            "evident": bool(moved > intact.noise["J_noise"]),
+            "evident_intact_selection": bool(moved > intact.noise["J_noise"]),
+            "heldout_J_without_compensation": without, "heldout_J_with_compensation": truth,
+            "compensation_evidence": without - truth,
+            "evident": bool(without - truth > intact.noise["J_noise"]),
+            "compensable": bool(e.low <= before.magnitude / factor <= e.high),
             "top1": bool(effect in group),
             "intact_magnitude": before.magnitude, "intact_at_bound": before.at_bound or "",
             "withheld_magnitude": after.magnitude, "withheld_at_bound": after.at_bound or "",
@@ -343,6 +366,10 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
     mag = ran[ran.magnitude_measurable.astype(bool)]
     out = [_share("top-1, evident cases", ev, "top1"),
            _share("magnitude within 20 %, cases off the bounds", mag, "magnitude_within"),
+           _share("top-1, evident cases the library compensates exactly",
+                  ev[ev.compensable.astype(bool)], "top1"),
+           _share("top-1, cases moving the intact selection's J above noise",
+                  ran[ran.evident_intact_selection.astype(bool)], "top1"),
            _share("top-1, all cases", ran, "top1"),
            _share("intact window unchanged by the machinery", ran, "machinery_unchanged")]
     out.append({"metric": "editions", "count": ran.source.nunique(), "cases": len(ran),

@@ -55,13 +55,14 @@ def test_targeted_factor_refuses_ineligible_windows(B, intact, reason):
 
 
 def test_summary_pools_every_set_and_gives_each_its_own(B):
-    row = dict(skipped="", source="agc2", machinery_unchanged=True, magnitude_measurable=True)
+    row = dict(skipped="", source="agc2", machinery_unchanged=True, magnitude_measurable=True,
+               compensable=True, evident_intact_selection=True)
     df = pd.DataFrame([{**row, "set": "first", "evident": True, "top1": False,
                         "magnitude_within": True},
                        {**row, "set": "targeted", "evident": True, "top1": True,
                         "magnitude_within": False},
                        {**row, "set": "targeted", "evident": False, "top1": False,
-                        "magnitude_within": True}])
+                        "magnitude_within": True, "compensable": False}])
     s = B.summarise(df).set_index("metric")
     assert (s.loc["top-1, evident cases", "count"], s.loc["top-1, evident cases", "cases"]) \
         == (1, 2)
@@ -69,3 +70,24 @@ def test_summary_pools_every_set_and_gives_each_its_own(B):
     assert s.loc["top-1, evident cases, targeted set", "count"] == 1
     assert s.loc["top-1, evident cases, targeted set", "cases"] == 1
     assert s.loc["magnitude within 20 %, targeted set", "cases"] == 2
+    exact = s.loc["top-1, evident cases the library compensates exactly"]
+    assert (exact["count"], exact["cases"]) == (1, 2)
+    old = s.loc["top-1, cases moving the intact selection's J above noise"]
+    assert (old["count"], old["cases"]) == (1, 3)
+
+
+def test_evidence_is_the_truth_against_the_default_not_the_intact_selection(B, monkeypatch):
+    """A withheld part that takes the window back to the default model is no evidence: the
+    truth (compensating effect at intact fit / f) is compared with the same selection without
+    the compensating effect, whatever the intact selection held."""
+    seen = []
+
+    def fake_j(ctx, values):
+        seen.append(dict(values))
+        return 2.0 - values.get("vent_discharge", 0.35)
+
+    monkeypatch.setattr(B, "heldout_j", fake_j)
+    without, truth = B.compensation(None, {"vent_discharge": 0.09, "leakage": 1e-4},
+                                    "vent_discharge", 0.30)
+    assert seen == [{"leakage": 1e-4}, {"leakage": 1e-4, "vent_discharge": 0.30}]
+    assert without - truth == pytest.approx(-(0.35 - 0.30))
