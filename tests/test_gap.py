@@ -496,6 +496,28 @@ def test_beyond_bounds_says_which_way_the_missing_effect_pushes():
     assert beyond_bounds({"sensor_lag_t": 0.0}, channels) == []  # the default is no bound
 
 
+def test_a_bound_is_beyond_the_library_only_when_both_halves_ask_for_it():
+    """Under the cross-fit a selected effect at a bound makes the verdict ``unexplained`` only
+    when the other half's fit lies at the same bound; a fit at the bound on one half with the
+    other half's inside the range is named."""
+    from glaudit.gap.diagnose import Settings, beyond_bounds, name_verdict
+
+    channels = [{"channel": "t_air", "bias": -2.5}]
+    sel = {"sensor_offset_t": 0.999}
+    inside, = beyond_bounds(sel, channels, {"sensor_offset_t": 0.8})
+    assert inside["replicated"] is False and inside["other_half_magnitude"] == 0.8
+    assert "one half only" in inside["pushes"] and "cannot reach" not in inside["pushes"]
+    both, = beyond_bounds(sel, channels, {"sensor_offset_t": 0.995})
+    assert both["replicated"] is True and "cannot reach" in both["pushes"]
+    other_way, = beyond_bounds(sel, channels, {"sensor_offset_t": -0.999})
+    assert other_way["replicated"] is False
+    assert beyond_bounds(sel, channels, {})[0]["replicated"] is True  # no other fit: it counts
+    s = Settings()
+    for entry, named in ((inside, "sensor_offset_t"), (both, "unexplained")):
+        at_bound = frozenset({entry["effect"]} if entry["replicated"] else ())
+        assert name_verdict(sel, True, 0.14, 0.1, 0.9, s, at_bound) == named
+
+
 def _run_refused(args, capsys, *match):
     assert main(args) == 2
     err = capsys.readouterr().err

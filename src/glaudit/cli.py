@@ -344,7 +344,8 @@ def print_diagnosis(name: str, diag) -> None:
         bound = f" (at its {s.at_bound} bound)" if s.at_bound else ""
         print(f"  selected {s.effect} = {s.magnitude:.4g} {s.units}{bound}")
     for b in v.beyond_bounds:
-        print(f"  beyond the library: {b['pushes']}")
+        said = "beyond the library" if b.get("replicated", True) else "at a bound on one half"
+        print(f"  {said}: {b['pushes']}")
     noise, st = diag.noise, diag.settings
     judge = diag.judge or {}
     if judge.get("selected_on") == "scoring":

@@ -69,7 +69,10 @@ twins of ``benchmarks/gap_benchmark.py`` before its reported run):
    the selection removes at least ``min_explained`` of the gap above noise,
    ``explained_above_noise`` = (J_before − J_after) / (J_before − J_noise) (J_noise is
    estimated from the hour-to-hour changes of the residual against the default simulation,
-   :func:`glaudit.gap.noise.estimate_noise_sd`); otherwise it is ``unexplained`` (the
+   :func:`glaudit.gap.noise.estimate_noise_sd`), and that effect is not fitted at a bound of
+   its physical range (there the missing effect is beyond the library's reach; under the
+   cross-fit only when the other half's fit lies at the same bound, :func:`beyond_bounds`,
+   since one half's fit at a bound can be that half's noise); otherwise it is ``unexplained`` (the
    candidates and the selection still say what each removes), and ``none`` when nothing is
    supported and the gap is within measurement noise.
 """
@@ -466,9 +469,16 @@ def name_verdict(selected: dict, gap_ok: bool, j_after: float, j_noise: float,
     return "unexplained"
 
 
-def beyond_bounds(selected: dict, channels: list[dict]) -> list[dict]:
+def beyond_bounds(selected: dict, channels: list[dict], other_half: dict | None = None
+                  ) -> list[dict]:
     """The selected effects fitted at a bound: which bound, and which way the missing effect
-    pushes (the default replay's bias per channel, simulated − logged)."""
+    pushes (the default replay's bias per channel, simulated − logged). Under the cross-fit
+    ``other_half`` holds each candidate's fit on the window's other half: an effect is beyond
+    the library (``replicated``) only when that fit lies at the same bound, so that both
+    halves ask for more than the physical range; one half's fit at a bound while the other's
+    lies inside is noise in one half, not a missing effect. Without ``other_half`` (the
+    engines that select on one half, or where the other half's fit failed) every bound
+    counts."""
     bias = {c["channel"]: c["bias"] for c in channels if c.get("bias") is not None}
     said = ", ".join(f"{ch} {bias[ch]:+.3g} {u}" for ch, u in
                      (("t_air", "°C"), ("rh_air", "pp"), ("co2_air", "ppm")) if ch in bias)
@@ -480,29 +490,43 @@ def beyond_bounds(selected: dict, channels: list[dict]) -> list[dict]:
             continue
         high = bound == "high"
         limit = e.high if high else e.low
-        out.append({"effect": name, "bound": bound, "magnitude": value, "limit": limit,
-                    "units": e.units, "default_bias": bias,
-                    "pushes": f"the window asks for {name} {'above' if high else 'below'} "
-                              f"{limit:g} {e.units}, beyond its physical range ({e.source}); "
-                              f"the missing effect pushes the replay as a "
-                              f"{'larger' if high else 'smaller'} {name} would (default "
-                              f"replay minus log: {said}), and the library cannot reach it "
-                              "within physical bounds"})
+        other = None if other_half is None else other_half.get(name)
+        replicated = other is None or e.at_bound(other) == bound
+        entry = {"effect": name, "bound": bound, "magnitude": value, "limit": limit,
+                 "units": e.units, "default_bias": bias}
+        if other_half is not None:
+            entry.update(other_half_magnitude=other, replicated=replicated)
+        if replicated:
+            entry["pushes"] = (f"the window asks for {name} {'above' if high else 'below'} "
+                               f"{limit:g} {e.units}, beyond its physical range ({e.source}); "
+                               f"the missing effect pushes the replay as a "
+                               f"{'larger' if high else 'smaller'} {name} would (default "
+                               f"replay minus log: {said}), and the library cannot reach it "
+                               "within physical bounds")
+        else:
+            entry["pushes"] = (f"{name} is fitted at its {bound} bound ({limit:g} {e.units}) "
+                               f"on one half only; the other half's fit, {other:.4g}, lies "
+                               "inside the physical range, so the window does not ask for more "
+                               "than the library can reach")
+        out.append(entry)
     return out
 
 
 def verdict(w: Window, gap_map: pd.DataFrame, selected: dict, j_after: float,
             identified: list[dict], ambiguous: list, settings: Settings,
-            channels: list[dict], problems: list[str]) -> Verdict:
+            channels: list[dict], problems: list[str], other_half: dict | None = None
+            ) -> Verdict:
     """The verdict of the selection (:func:`name_verdict`), where the gap lies, how far the
     held-out gap shrinks, what the window cannot tell apart, the selected effects at a bound
-    and the inputs whose energy closure fails (``problems``: the default replay's, or under
-    the energy gate the selection's, :func:`glaudit.gap.energy.selection_problems`)."""
+    (:func:`beyond_bounds`; ``other_half``: each candidate's fit on the other half, under the
+    cross-fit) and the inputs whose energy closure fails (``problems``: the default replay's,
+    or under the energy gate the selection's, :func:`glaudit.gap.energy.selection_problems`)."""
     j_before, j_noise = w.j_before, w.j_noise
     explained = (j_before - j_after) / (j_before - j_noise) if j_before > j_noise else 0.0
-    bounded = beyond_bounds(selected, channels)
+    bounded = beyond_bounds(selected, channels, other_half)
     return Verdict(name_verdict(selected, w.gap_exceeds_noise, j_after, j_noise, explained,
-                                settings, frozenset(b["effect"] for b in bounded),
+                                settings, frozenset(b["effect"] for b in bounded
+                                                    if b.get("replicated", True)),
                                 tuple(problems)),
                    cells.where(gap_map), 1.0 - j_after / j_before if j_before > 0 else 0.0,
                    explained, ambiguous, [a["effect"] for a in identified if a["alias"]],
@@ -669,10 +693,12 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
         mirror = propose_and_judge(ctx.with_meta(halves=cells.MIRRORED), inner, progress,
                                    source)
         judgement = crossfit_judge(d, mirror, inner, progress)
+        other_half = {c.effect: c.values.get(c.effect) for c in mirror.judged}
     else:
         inner = settings
         d = propose_and_judge(ctx, settings, progress, source)
         judgement = d.judgement
+        other_half = None
     w, judged, family, choice, leads = d.w, d.judged, d.family, d.choice, d.leads
     fr = w.frame
     selected, sim, lead = judgement.selected, judgement.sim, judgement.lead
@@ -716,7 +742,7 @@ def diagnose(ctx: Context, settings: Settings = Settings(), *, progress: bool = 
                   for k, v in selected.items()],
         support=support, tie_break=choice.tie,
         verdict=verdict(w, gap_map, selected, j_after, identified, ambiguous, inner,
-                        channels, problems),
+                        channels, problems, other_half),
         identifiability=identified,
         heldout_J={"before": w.j_before, "after": j_after},
         shrinkage=_shrinkage_record(w, sim, settings),

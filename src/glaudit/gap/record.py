@@ -23,7 +23,9 @@ class Verdict:
     explained_above_noise: float   # (J_before − J_after) / (J_before − J_noise)
     ambiguous: list                # two alternatives neither half can tell apart
     aliases: list                  # effects moving the simulation like the named one
-    beyond_bounds: list            # selected effects fitted at a bound: which way, how far
+    beyond_bounds: list            # selected effects fitted at a bound: which way, how far;
+    #                                under the cross-fit whether the other half's fit is
+    #                                at the same bound (replicated: beyond the library)
     input_problems: list           # inputs whose energy closure fails (verdict input_problem)
 
 
