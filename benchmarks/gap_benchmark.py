@@ -116,6 +116,12 @@ SPLITS = {
     # every earlier split's
     "reported": Split(("agc2/Reference/d164/impute", "agc4/Trigger/d077/impute"),
                       (0.4, 0.8), REPORTED_PAIRS, 41001, "reported"),
+    # declared with the engine of fa0953d (a bound is beyond the library only when both halves'
+    # fits lie at it), before any of its cases ran, by the rule of "reported": per facility the
+    # fully logged window (boiler and CO2 support 1 over the window) whose start lies farthest
+    # from every earlier split's window start (ties: the earlier day)
+    "reported_2": Split(("agc2/Reference/d025/impute", "agc4/Trigger/d058/impute"),
+                        (0.4, 0.8), REPORTED_PAIRS, 45001, "reported"),
 }
 #: The artifact id and file stem of each split's tables and figure.
 ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
@@ -130,7 +136,8 @@ ARTIFACTS = {"reported": ("gap:benchmark", "gap_benchmark"),
              "development_8": ("gap:benchmark_development_8", "gap_benchmark_development_8"),
              "development_9": ("gap:benchmark_development_9", "gap_benchmark_development_9"),
              "development_10": ("gap:benchmark_development_10",
-                                "gap_benchmark_development_10")}
+                                "gap_benchmark_development_10"),
+             "reported_2": ("gap:benchmark_reported_2", "gap_benchmark_reported_2")}
 OUT_OF_LIBRARY = {  # name -> (description, channel, amplitude tuning, amplitude reported)
     "drift_t": ("air temperature sensor drifting linearly from 0 over the window", "t_air",
                 1.5, 2.0),
@@ -671,13 +678,21 @@ def pooled(rows_by_split: dict[str, list[dict]], settings: Settings) -> pd.DataF
                               "ool_cases"]]
 
 
+#: The commit after which the reported split is no longer unseen: its misses (an effect fitted
+#: at a bound on one half) were read in making the bound rule of this commit
+#: (:func:`glaudit.gap.diagnose.beyond_bounds`).
+REPORTED_READ_AT = "fa0953d"
+
+
 def split_role(split: str, settings: Settings) -> str:
-    """What a split is to the engine of ``settings``: the reported split is unseen only by the
-    engine it was declared with (:data:`glaudit.gap.studies.engines.REPORTED_ENGINE`)."""
-    if split != "reported":
+    """What a split is to the engine of ``settings``: a reported split is unseen only by the
+    engine it was declared with (:data:`glaudit.gap.studies.engines.REPORTED_ENGINE`);
+    ``reported`` only until :data:`REPORTED_READ_AT`."""
+    if split not in ("reported", "reported_2"):
         return "development"
     if engines.engine_of(settings) == engines.REPORTED_ENGINE:
-        return "reported (unseen when the engine was fixed)"
+        return ("reported (unseen when the engine was fixed)" if split == "reported_2" else
+                f"reported (declared unseen; its misses read for {REPORTED_READ_AT})")
     return ("reported for the engine with select_on {select_on} and energy gate "
             "{energy_gate} (declared for another engine)".format(**engines.REPORTED_ENGINE))
 

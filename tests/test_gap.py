@@ -707,7 +707,8 @@ def test_the_reported_split_is_unseen_only_by_the_engine_it_was_declared_with():
     declared = engines.with_engine(Settings(), engines.REPORTED_ENGINE)
     assert engines.engine_of(declared) == engines.engine_of(Settings())
     mine = B.pooled(rows, declared).set_index("split")
-    assert mine.loc["reported", "role"].startswith("reported (unseen")
+    assert mine.loc["reported", "role"].startswith("reported (declared unseen")
+    assert B.REPORTED_READ_AT in mine.loc["reported", "role"]  # ... and read since
     assert mine.loc["development_10", "role"] == "development"
     for other in (engines.with_engine(Settings(), engines.SCORING_ENGINE),
                   replace(Settings(), energy_gate=False)):
@@ -875,8 +876,9 @@ def test_benchmark_history_reads_each_first_report_from_git():
         pytest.skip("the history is read from the repository's git history")
     h = B.history()
     first = h[h.run.str.startswith("first report")]
-    # every split but tuning has a first report, the reported split once it has run
-    assert set(B.SPLITS) - {"tuning", "reported"} <= set(first.split) <= set(B.SPLITS) - {"tuning"}
+    # every split but tuning has a first report, a reported split once it has run
+    assert set(B.SPLITS) - {"tuning", "reported", "reported_2"} <= set(first.split) \
+        <= set(B.SPLITS) - {"tuning"}
     assert h.iloc[-1].top1_hits == first.top1_hits.sum()
     assert h.iloc[-1].observable_cases == first.observable_cases.sum()
 

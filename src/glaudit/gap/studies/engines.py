@@ -35,9 +35,10 @@ def suffix(settings: Settings) -> str:
 
 def declared(split: str) -> dict:
     """The engine whose run writes a benchmark split's own tables (the twin benchmark's and
-    the discovery benchmark's): the reported split's is :data:`REPORTED_ENGINE`; every
+    the discovery benchmark's): the reported splits' (``reported``, ``reported_2``) is
+    :data:`REPORTED_ENGINE`; every
     earlier split's tables were last written by :data:`SCORING_ENGINE`."""
-    return REPORTED_ENGINE if split == "reported" else SCORING_ENGINE
+    return REPORTED_ENGINE if split in ("reported", "reported_2") else SCORING_ENGINE
 
 
 def split_suffix(split: str, settings: Settings, declared_with: dict | None = None) -> str:
