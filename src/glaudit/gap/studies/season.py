@@ -197,8 +197,9 @@ def window_row(ctx: Context, diag: Diagnosis) -> dict:
 def inputs_columns(diag: Diagnosis) -> dict:
     """A window's replay inputs in columns: mode, lamp power and its basis, the baseline's
     held-out J and air-temperature bias under gl-gym inputs, the energy closure (relative
-    error, replayed − logged over logged), the effects fitted at a bound and the failed
-    closures."""
+    error, replayed − logged over logged), the effects fitted at a bound, those of them whose
+    bound both halves ask for (``beyond_library``, :func:`glaudit.gap.diagnose.beyond_bounds`)
+    and the failed closures."""
     base = diag.inputs.get("baseline") or {}
     closure = {r["input"]: r["relative_error"] for r in diag.input_tracking
                if "relative_error" in r}
@@ -215,6 +216,8 @@ def inputs_columns(diag: Diagnosis) -> dict:
             "gl_gym_closure_heat": base_closure.get("heating_energy", np.nan),
             "at_bound": ",".join(f"{s.effect}:{s.at_bound}" for s in diag.selected
                                  if s.at_bound),
+            "beyond_library": ",".join(b["effect"] for b in diag.verdict.beyond_bounds
+                                       if b.get("replicated", True)),
             "input_problems": ",".join(diag.verdict.input_problems)}
 
 
