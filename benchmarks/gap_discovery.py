@@ -224,7 +224,7 @@ def oracle_table(rows_by_split: dict[str, list[dict]], store, settings: Settings
         o = oracle_case(case, store, settings, cache / split)
         rows.append({**{k: r[k] for k in ("split", "context", "kind", "seed", "asked",
                                           "found", "right", "terms")}, **o,
-                     # the oracle re-diagnoses the twin: its selection must be the row's
+                     # the oracle reads the twin's cached diagnosis: its selection must be the row's
                      "same_selection": o.get("selected") == r.get("selected")})
     df = pd.DataFrame(rows)
     out = []
