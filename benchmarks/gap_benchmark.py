@@ -475,6 +475,8 @@ REPORTED_AT = (
      "scoring half)"),
     ("reported", "09bd405", "tables/gap_benchmark_summary.csv",
      "first report (run at 14e24ff, the cross-fit with the energy gate)"),
+    ("reported_2", "a820248", "tables/gap_benchmark_reported_2_summary.csv",
+     "first report (run at bc5b333, the bound rule of fa0953d)"),
 )
 
 
