@@ -890,3 +890,29 @@ def test_a_mistyped_half_is_refused(ctx):
     assert fr.rows("heldout").sum() + fr.rows("scoring").sum() == len(fr.time)
     with pytest.raises(ConfigError, match="half must be one of"):
         C.objective(fr, {}, "validation")
+
+
+def test_the_summary_tells_a_bound_both_halves_ask_for_from_one_half_s(capsys):
+    """``glaudit diagnose``'s summary: a replicated bound is "beyond the library", a bound on
+    one half only is said to be so (read on the committed season diagnoses)."""
+    from glaudit import paths
+    from glaudit.cli import print_diagnosis
+    from glaudit.gap.record import Diagnosis
+
+    seen = set()
+    for f in sorted((paths.ROOT / "runs" / "diagnoses").glob("*.json")):
+        d = json.loads(f.read_text())
+        kinds = {b.get("replicated", True) for b in d["verdict"]["beyond_bounds"]}
+        if not kinds - seen:
+            continue
+        d.pop("cache", None)
+        print_diagnosis(f.stem, Diagnosis.from_json(d, str(f)))
+        printed = capsys.readouterr().out
+        if True in kinds:
+            assert "beyond the library: the window asks for" in printed
+        if False in kinds:
+            assert "at a bound on one half:" in printed and "on one half only" in printed
+        seen |= kinds
+        if seen == {True, False}:
+            break
+    assert seen == {True, False}
