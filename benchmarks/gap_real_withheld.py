@@ -102,6 +102,13 @@ EXTRA_WINDOWS = ("agc1/deep_greens/d058/impute", "agc2/Reference/d029/impute",
                  "agc3-exp1/MondayLettuce/d043/impute", "agc3-exp2/Reference/d019/impute")
 EXTRA_FACTORS = (0.3,)
 TOLERANCE = 0.2
+#: The library effects of the same physics as each kind's compensating effect: every effect
+#: that changes the air exchange with the outside (a withheld vent opening is compensated
+#: exactly by the discharge coefficient, and in part by either other). Defined after the three
+#: sets' results (2026-12-25), as a second reading beside the headline, which stays the
+#: compensating effect itself.
+FAMILY = {"vent": ("vent_discharge", "wind_ventilation", "leakage"),
+          "co2_dose": ("co2_injection",)}
 #: A third set (``targeted``), declared before any of its cases ran, after the first two sets
 #: showed that a fixed factor mostly asks for a compensating magnitude beyond the physical range
 #: (clipped at the bound, so no library effect compensates exactly) or near the default (so the
@@ -281,6 +288,7 @@ def run_case(cid: str, kind: str, factor: float, store, settings: Settings, cach
             "evident": bool(without - truth > intact.noise["J_noise"]),
             "compensable": bool(e.low <= before.magnitude / factor <= e.high),
             "top1": bool(effect in group),
+            "family_top1": bool(group & set(FAMILY[kind])),
             "intact_magnitude": before.magnitude, "intact_at_bound": before.at_bound or "",
             "withheld_magnitude": after.magnitude, "withheld_at_bound": after.at_bound or "",
             "expected_magnitude": expected, "magnitude_ratio": ratio,
@@ -370,6 +378,8 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
                   ev[ev.compensable.astype(bool)], "top1"),
            _share("top-1, cases moving the intact selection's J above noise",
                   ran[ran.evident_intact_selection.astype(bool)], "top1"),
+           _share("top-1 of the compensating effect's family (air exchange for vents), "
+                  "evident cases (defined after the results)", ev, "family_top1"),
            _share("top-1, all cases", ran, "top1"),
            _share("intact window unchanged by the machinery", ran, "machinery_unchanged")]
     out.append({"metric": "editions", "count": ran.source.nunique(), "cases": len(ran),

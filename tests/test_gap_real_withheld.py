@@ -56,7 +56,7 @@ def test_targeted_factor_refuses_ineligible_windows(B, intact, reason):
 
 def test_summary_pools_every_set_and_gives_each_its_own(B):
     row = dict(skipped="", source="agc2", machinery_unchanged=True, magnitude_measurable=True,
-               compensable=True, evident_intact_selection=True)
+               compensable=True, evident_intact_selection=True, family_top1=True)
     df = pd.DataFrame([{**row, "set": "first", "evident": True, "top1": False,
                         "magnitude_within": True},
                        {**row, "set": "targeted", "evident": True, "top1": True,
@@ -74,6 +74,14 @@ def test_summary_pools_every_set_and_gives_each_its_own(B):
     assert (exact["count"], exact["cases"]) == (1, 2)
     old = s.loc["top-1, cases moving the intact selection's J above noise"]
     assert (old["count"], old["cases"]) == (1, 3)
+    family = s.loc[[m for m in s.index if m.startswith("top-1 of the compensating")][0]]
+    assert (family["count"], family["cases"]) == (2, 2)
+
+
+def test_the_family_of_a_withheld_vent_is_air_exchange(B):
+    assert B.KINDS["vent"][1] in B.FAMILY["vent"] and "wind_ventilation" in B.FAMILY["vent"]
+    assert B.FAMILY["co2_dose"] == (B.KINDS["co2_dose"][1],)
+    assert not set(B.FAMILY["vent"]) & {"sensor_offset_rh", "crop_transpiration"}
 
 
 def test_evidence_is_the_truth_against_the_default_not_the_intact_selection(B, monkeypatch):
