@@ -520,3 +520,28 @@ def test_harmless_forms_are_read(folder, capsys):
     _meta(folder, id=None)
     accepted(folder, capsys)
     assert contract.read_context_dir(folder).id.startswith("dir/")
+
+
+def test_an_error_raised_while_an_interrupt_is_pending_is_the_interrupt(capsys):
+    """CasADi can turn Ctrl-C into another exception (``SystemError: ... returned a result with
+    an exception set``); with the interrupt requested, the command ends as interrupted (130),
+    not as an internal error."""
+    from types import SimpleNamespace
+
+    from glaudit import cli, interrupt
+
+    def solver_swallowed_it(_):
+        interrupt.requested.set()
+        raise SystemError("<function DM.__array__> returned a result with an exception set")
+
+    try:
+        assert cli._main(SimpleNamespace(verbose=False, func=solver_swallowed_it)) == 130
+        assert "glaudit: interrupted" in capsys.readouterr().err
+    finally:
+        interrupt.requested.clear()
+
+    def ours(_):
+        raise SystemError("a failure of ours")
+
+    assert cli._main(SimpleNamespace(verbose=False, func=ours)) == 1
+    assert "internal error" in capsys.readouterr().err

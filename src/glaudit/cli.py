@@ -715,6 +715,11 @@ def _main(a) -> int:
         print(f"glaudit: error: {exc}", file=sys.stderr)
         return 1 if isinstance(exc, ReproduceError) else 2
     except Exception as exc:  # a failure of ours: say so and where to look
+        from glaudit import interrupt
+
+        if interrupt.requested.is_set():  # Ctrl-C inside the solver, re-raised as another error
+            print("glaudit: interrupted", file=sys.stderr)
+            return 130
         if a.verbose:
             raise
         print(f"glaudit: internal error ({type(exc).__name__}: {exc}); rerun with -v for the "
